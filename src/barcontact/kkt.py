@@ -1,0 +1,42 @@
+"""Coulomb / KKT residuals of a Result, the independent check printed with every run.
+
+For every bottom node and every step, with Δu the slip increment of that step:
+
+* bound:      (|ξ| − μ p)₊                      ≤ 0 everywhere
+* slip:       | |ξ| − μ p |  and (ξ Δu)₊         at slip nodes (ξ opposes the motion)
+* stick:      |Δu|                               at stick nodes
+* separated:  |ξ|                                where p = 0
+
+Forces are made relative to max(μ p, max|ξ|, tiny) and increments to max |Δu| over the
+step, so each residual is dimensionless.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .contact import SEPARATED, SLIP, STICK
+
+
+def coulomb_residuals(result) -> dict[str, np.ndarray]:
+    """Per-step worst residuals (arrays of length n_steps) and their overall maxima."""
+    mu = result.problem.friction.coefficient
+    u_bottom = result.u[:, 0, :] if len(result.steps) else np.empty((0, result.x.size))
+    prev = np.vstack([np.zeros((1, result.x.size)), u_bottom[:-1]])
+    du = u_bottom - prev
+    p, xi, st = result.pressure, result.traction, result.status
+    out = {k: np.zeros(len(result.steps)) for k in ("bound", "slip_bound", "slip_direction",
+                                                    "stick", "separated")}
+    for n in range(len(result.steps)):
+        fscale = max(float(np.max(mu * p[n], initial=0.0)), float(np.max(np.abs(xi[n]), initial=0.0)), 1e-300)
+        uscale = max(float(np.max(np.abs(du[n]), initial=0.0)), 1e-300)
+        slip, stick, sep = st[n] == SLIP, st[n] == STICK, st[n] == SEPARATED
+        out["bound"][n] = np.max(np.clip(np.abs(xi[n]) - mu * p[n], 0, None), initial=0.0) / fscale
+        out["slip_bound"][n] = np.max(np.abs(np.abs(xi[n][slip]) - mu * p[n][slip]), initial=0.0) / fscale
+        # ξ Δu ≤ 0: relative to the largest possible product.
+        out["slip_direction"][n] = np.max(np.clip(xi[n][slip] * du[n][slip], 0, None),
+                                          initial=0.0) / (fscale * uscale)
+        out["stick"][n] = np.max(np.abs(du[n][stick]), initial=0.0) / uscale
+        out["separated"][n] = np.max(np.abs(xi[n][sep]), initial=0.0) / fscale
+    out["worst"] = max((float(np.max(v, initial=0.0)) for v in out.values()), default=0.0)
+    return out

@@ -1,0 +1,141 @@
+"""Structured grid and DOF maps of the special rectangular element (paper §4).
+
+Degrees of freedom, one source of truth for the whole package:
+
+* u (horizontal, m) at every grid node (i, j), i = 0..nx along x, j = 0..ny across the
+  thickness from the bottom fibre y = −h; global index ``j * (nx + 1) + i``.
+* w (vertical, m) at every line node i = 0..nx; global index ``n_u + i``.
+
+The clamp (paper (2.3)) removes u(0, y_j) for all j and w_0.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from .problem import Geometry, Mesh
+
+
+@dataclass(frozen=True)
+class Grid:
+    """The discretisation of Ω = (0, L) × (−h, h) into nx × ny rectangles."""
+
+    geometry: Geometry
+    mesh: Mesh
+
+    @property
+    def nx(self) -> int:
+        return self.mesh.nx
+
+    @property
+    def ny(self) -> int:
+        return self.mesh.ny
+
+    @property
+    def a(self) -> float:
+        """Element width a = L/nx (m)."""
+        return self.geometry.length / self.nx
+
+    @property
+    def b(self) -> float:
+        """Element height b = 2h/ny (m)."""
+        return 2.0 * self.geometry.half_thickness / self.ny
+
+    @cached_property
+    def x(self) -> np.ndarray:
+        """Line-node abscissae x_i = i a (m), shape (nx+1,)."""
+        return np.linspace(0.0, self.geometry.length, self.nx + 1)
+
+    @cached_property
+    def y(self) -> np.ndarray:
+        """Grid-row ordinates y_j = −h + j b (m), shape (ny+1,)."""
+        h = self.geometry.half_thickness
+        return np.linspace(-h, h, self.ny + 1)
+
+    @property
+    def n_u(self) -> int:
+        return (self.nx + 1) * (self.ny + 1)
+
+    @property
+    def n_w(self) -> int:
+        return self.nx + 1
+
+    @property
+    def n_dofs(self) -> int:
+        return self.n_u + self.n_w
+
+    def u_dof(self, i, j) -> np.ndarray:
+        """Global index of u at grid node (i, j)."""
+        return np.asarray(j) * (self.nx + 1) + np.asarray(i)
+
+    def w_dof(self, i) -> np.ndarray:
+        """Global index of w at line node i."""
+        return self.n_u + np.asarray(i)
+
+    @cached_property
+    def element_dofs(self) -> np.ndarray:
+        """(nx*ny, 6) element DOFs [u1, u2, u3, u4, w1, w2] in the paper's local order
+        (nodes 1..4 counter-clockwise from the lower left, Fig. 2)."""
+        i, j = np.meshgrid(np.arange(self.nx), np.arange(self.ny), indexing="xy")
+        i, j = i.ravel(), j.ravel()
+        return np.stack(
+            [
+                self.u_dof(i, j),
+                self.u_dof(i + 1, j),
+                self.u_dof(i + 1, j + 1),
+                self.u_dof(i, j + 1),
+                self.w_dof(i),
+                self.w_dof(i + 1),
+            ],
+            axis=1,
+        )
+
+    @cached_property
+    def clamped_dofs(self) -> np.ndarray:
+        """u(0, y_j) for all j and w_0 (paper (2.3))."""
+        return np.concatenate([self.u_dof(0, np.arange(self.ny + 1)), [self.w_dof(0)]])
+
+    @cached_property
+    def free_dofs(self) -> np.ndarray:
+        mask = np.ones(self.n_dofs, dtype=bool)
+        mask[self.clamped_dofs] = False
+        return np.flatnonzero(mask)
+
+    @cached_property
+    def bottom_u_dofs(self) -> np.ndarray:
+        """u at the bottom fibre y = −h, line nodes 0..nx."""
+        return self.u_dof(np.arange(self.nx + 1), 0)
+
+    @cached_property
+    def top_u_dofs(self) -> np.ndarray:
+        """u at the top edge y = h, line nodes 0..nx."""
+        return self.u_dof(np.arange(self.nx + 1), self.ny)
+
+    @cached_property
+    def w_dofs(self) -> np.ndarray:
+        return self.w_dof(np.arange(self.nx + 1))
+
+    @cached_property
+    def line_weights(self) -> np.ndarray:
+        """Trapezoidal weights ω_i (m): a/2 at both ends, a elsewhere."""
+        w = np.full(self.nx + 1, self.a)
+        w[[0, -1]] = 0.5 * self.a
+        return w
+
+    @cached_property
+    def node_coordinates(self) -> np.ndarray:
+        """(n_u, 2) coordinates of the grid nodes in u-DOF order (m)."""
+        xx, yy = np.meshgrid(self.x, self.y, indexing="xy")
+        return np.column_stack([xx.ravel(), yy.ravel()])
+
+    @cached_property
+    def quads(self) -> np.ndarray:
+        """(nx*ny, 4) grid-node connectivity, counter-clockwise (for output)."""
+        return self.element_dofs[:, :4]
+
+    def split(self, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """A full DOF vector → (u of shape (ny+1, nx+1), w of shape (nx+1,))."""
+        return d[: self.n_u].reshape(self.ny + 1, self.nx + 1), d[self.n_u :]

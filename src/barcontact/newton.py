@@ -1,0 +1,194 @@
+"""Generalised (semi-smooth) Newton on (u, w, ξ) for one time step, with globalisation.
+
+The step problem (docs/solver.md) is G(X) = 0 with X = (d, ξ), d the free displacements:
+
+    G1 = K d − F − Σ_i c_i p_i(w_i) e_{w_i} − Σ_i c_i ξ_i e_{u_i}        (equilibrium)
+    G2 = c_i (ξ_i − Proj_[−μp_i, μp_i](ξ_i − r_i Δu_i))                  (Coulomb)
+
+Both blocks are forces (N per unit depth), so one Euclidean norm measures them.  G is
+piecewise linear: once the branch (separated / stick / slip) of every node is right, one
+Newton step lands on the solution.  The globalisation is:
+
+1. a backtracking Armijo line search on the merit θ = ½‖G‖²;
+2. if that stalls, a restart with a damped augmentation r (r → r/8, twice), which
+   changes the path and not the solution;
+3. if that stalls too, a continuation in λ_nc inside the step (λ from λ/10⁴ up to λ in
+   ×10 stages, each warm-starting the next); only the last stage, at the nominal λ_nc,
+   is the answer;
+
+and only when all of that fails does the caller (``stepping.py``) bisect the step.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+
+from .contact import friction_projection, normal_pressure
+
+EPS = np.finfo(float).eps
+
+
+@dataclass
+class ContactLine:
+    """Contact data of the free bottom nodes (i = 1..nx; node 0 is clamped).
+
+    uf, wf: indices of the bottom u and of w in the free-DOF vector; c: law weights;
+    g: gaps (m); stiffness: λ_nc; mu: μ; r: augmentation per node.
+    """
+
+    uf: np.ndarray
+    wf: np.ndarray
+    c: np.ndarray
+    g: np.ndarray
+    stiffness: float
+    mu: float
+    r: np.ndarray
+
+
+@dataclass
+class NewtonReport:
+    """What one step's Newton did."""
+
+    converged: bool
+    iterations: int = 0
+    residuals: list[float] = field(default_factory=list)  # relative ‖G‖/scale per iterate
+    active_set_changes: list[int] = field(default_factory=list)
+    krylov_iterations: int = 0
+    strategy: str = "newton"
+    message: str = ""
+
+
+class StepSolver:
+    """Solves the incremental problem of one step; K, the contact line and the linear
+    solver are fixed for a whole run."""
+
+    def __init__(self, K: sp.csr_matrix, line: ContactLine, linear_solve,
+                 tolerance: float, max_iterations: int):
+        self.K = K.tocsr()
+        self.line = line
+        self.linear_solve = linear_solve
+        self.tolerance = tolerance
+        self.max_iterations = max_iterations
+        self.nf = K.shape[0]
+        self.nc = line.uf.size
+        # Absolute values of K for the rounding-error floor of the residual.
+        self._absK = abs(self.K)
+
+    # ---------------------------------------------------------------- residual
+    def evaluate(self, X, F, u_prev, stiffness, r, want_jacobian=False):
+        ln = self.line
+        d, xi = X[: self.nf], X[self.nf :]
+        w, u = d[ln.wf], d[ln.uf]
+        p, dp = normal_pressure(w, ln.g, stiffness)
+        du = u - u_prev
+        P, status, dP_dxi, dP_du, dP_dw = friction_projection(xi, du, p, dp, ln.mu, r)
+        G1 = self.K @ d - F
+        G1[ln.wf] -= ln.c * p
+        G1[ln.uf] -= ln.c * xi
+        G2 = ln.c * (xi - P)
+        G = np.concatenate([G1, G2])
+        if not want_jacobian:
+            return G, status, p
+        nf, nc = self.nf, self.nc
+        k = np.arange(nc)
+        rows = np.concatenate([ln.wf, ln.uf, nf + k, nf + k, nf + k])
+        cols = np.concatenate([ln.wf, nf + k, ln.uf, ln.wf, nf + k])
+        vals = np.concatenate([-ln.c * dp, -ln.c, -ln.c * dP_du, -ln.c * dP_dw,
+                               ln.c * (1.0 - dP_dxi)])
+        C = sp.coo_matrix((vals, (rows, cols)), shape=(nf + nc, nf + nc))
+        J = sp.bmat([[self.K, None], [None, sp.csr_matrix((nc, nc))]], format="csr") + C.tocsr()
+        return G, status, p, J
+
+    def scales(self, X, F, stiffness):
+        """(scale, floor): the force magnitude that makes the residual relative, and the
+        rounding-error level below which no residual can be trusted."""
+        ln = self.line
+        d, xi = X[: self.nf], X[self.nf :]
+        p, _ = normal_pressure(d[ln.wf], ln.g, stiffness)
+        contact = np.concatenate([ln.c * p, ln.c * xi])
+        scale = max(np.linalg.norm(F), np.linalg.norm(contact), 1e-300)
+        # |K||d| + the penalty's magnitude: each product carries ~eps relative error.
+        gfin = np.where(np.isfinite(ln.g), np.abs(ln.g), 0.0)
+        magnitude = np.linalg.norm(self._absK @ np.abs(d)) + np.linalg.norm(
+            ln.c * stiffness * (np.abs(d[ln.wf]) + gfin) * (p > 0))
+        floor = 64.0 * EPS * (magnitude + np.linalg.norm(F))
+        return scale, floor
+
+    # ------------------------------------------------------------------ Newton
+    def newton(self, X, F, u_prev, stiffness, r, max_iterations, report: NewtonReport):
+        """Damped semi-smooth Newton from X; returns (X, converged)."""
+        G, status, _ = self.evaluate(X, F, u_prev, stiffness, r)
+        theta = 0.5 * G @ G
+        for _ in range(max_iterations):
+            scale, floor = self.scales(X, F, stiffness)
+            rel = np.sqrt(2.0 * theta) / scale
+            report.residuals.append(float(rel))
+            if np.sqrt(2.0 * theta) <= max(self.tolerance * scale, floor):
+                return X, True
+            G, status, _, J = self.evaluate(X, F, u_prev, stiffness, r, want_jacobian=True)
+            dX, kry = self.linear_solve(J, -G)
+            report.krylov_iterations += kry
+            report.iterations += 1
+            # Backtracking Armijo search on θ = ½‖G‖²; the Newton direction gives the
+            # directional derivative −2θ wherever G is differentiable.
+            alpha, accepted = 1.0, False
+            while alpha >= 2.0**-30:
+                Xt = X + alpha * dX
+                Gt, st, _ = self.evaluate(Xt, F, u_prev, stiffness, r)
+                tt = 0.5 * Gt @ Gt
+                if tt <= (1.0 - 1e-4 * alpha) * theta or np.sqrt(2 * tt) <= floor:
+                    accepted = True
+                    break
+                alpha *= 0.5
+            if not accepted:
+                report.message = "line search failed"
+                return X, False
+            report.active_set_changes.append(int(np.count_nonzero(st != status)))
+            X, theta = Xt, tt
+        scale, floor = self.scales(X, F, stiffness)
+        report.residuals.append(float(np.sqrt(2.0 * theta) / scale))
+        if np.sqrt(2.0 * theta) <= max(self.tolerance * scale, floor):
+            return X, True
+        report.message = f"no convergence in {max_iterations} iterations"
+        return X, False
+
+    def solve(self, X0, F, u_prev) -> tuple[np.ndarray, NewtonReport]:
+        """Solve one step from the initial guess X0 with every globalisation stage."""
+        ln = self.line
+        report = NewtonReport(converged=False)
+        X, ok = self.newton(X0.copy(), F, u_prev, ln.stiffness, ln.r, self.max_iterations, report)
+        if ok:
+            report.converged = True
+            return X, report
+        first_failure = report.message
+        # Stage 2: smaller augmentation (a smoother path for the friction branches).
+        for damping in (1.0 / 8.0, 1.0 / 64.0):
+            report.strategy = f"newton, r x {damping:g}"
+            X, ok = self.newton(X0.copy(), F, u_prev, ln.stiffness, ln.r * damping,
+                                self.max_iterations, report)
+            if ok:
+                # Polish at the nominal r: the solution is r-independent, so this only
+                # confirms it under the nominal status rule.
+                X, ok = self.newton(X, F, u_prev, ln.stiffness, ln.r, self.max_iterations, report)
+                if ok:
+                    report.converged = True
+                    return X, report
+        # Stage 3: continuation in λ_nc inside the step.
+        if ln.stiffness > 0:
+            report.strategy = "lambda continuation"
+            X = X0.copy()
+            lams = ln.stiffness * 10.0 ** np.arange(-4.0, 0.5, 1.0)
+            ok = True
+            for lam in lams:
+                X, ok = self.newton(X, F, u_prev, lam, ln.r, self.max_iterations, report)
+                if not ok:
+                    break
+            if ok:
+                report.converged = True
+                return X, report
+        report.message = f"{first_failure}; all globalisation stages failed ({report.message})"
+        return X0, report
+

@@ -1,0 +1,207 @@
+"""Frozen dataclasses that describe one barcontact problem (paper §2-3, MODEL-NOTES.md).
+
+A :class:`Problem` is pure data: every number in SI units, no behaviour beyond derived
+quantities (Lamé constants, time grid).  ``config.py`` builds it from TOML; users may
+also build it directly in Python::
+
+    >>> import barcontact as bc
+    >>> p = bc.Problem(friction=bc.Friction(coefficient=0.0))
+    >>> p.mesh.nx, p.friction.coefficient
+    (128, 0.0)
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+#: The normal-compliance laws of MODEL-NOTES.md.
+CONTACT_LAWS = ("distributed", "nodal")
+#: The foundation shapes.
+OBSTACLE_KINDS = ("planar", "circular", "table")
+#: The linear solver back ends.
+LINEAR_SOLVERS = ("direct", "cgs-ilu")
+
+
+@dataclass(frozen=True)
+class Geometry:
+    """The bar Ω = (0, L) × (−h, h).
+
+    length: L (m); half_thickness: h (m).
+    """
+
+    length: float = 1.0
+    half_thickness: float = 0.05
+
+
+@dataclass(frozen=True)
+class Material:
+    """Isotropic linear elasticity, plane strain (paper (2.1), (4.6)).
+
+    young: E (N/m²); poisson: ν, −1 < ν < 0.5.
+    """
+
+    young: float = 1000.0
+    poisson: float = 0.3
+
+    @property
+    def lame_lambda(self) -> float:
+        """λ = Eν/((1+ν)(1−2ν)) (N/m²)."""
+        e, nu = self.young, self.poisson
+        return e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu))
+
+    @property
+    def lame_delta(self) -> float:
+        """δ, the shear modulus E/(2(1+ν)) (N/m²); the paper calls it δ."""
+        return self.young / (2.0 * (1.0 + self.poisson))
+
+    @property
+    def E1(self) -> float:
+        """E1 = λ + 2δ (N/m²), the stiffness of ε_xx (paper's matrix **E**)."""
+        return self.lame_lambda + 2.0 * self.lame_delta
+
+    @property
+    def E6(self) -> float:
+        """E6 = δ (N/m²), the shear stiffness of 2ε_xy."""
+        return self.lame_delta
+
+
+@dataclass(frozen=True)
+class Mesh:
+    """Uniform grid of nx × ny rectangles, a = L/nx wide and b = 2h/ny high."""
+
+    nx: int = 128
+    ny: int = 24
+
+
+@dataclass(frozen=True)
+class Load:
+    """Tractions on the top edge y = h and optional volume loads.
+
+    vertical: f (N/m²) acting on w, negative is downward.
+    horizontal: q (N/m²) acting on u(x, h).
+    history: ``"ramp"`` (factor t/T), ``"constant"`` (factor 1), or a tuple of
+        (t, factor) pairs with strictly increasing t, interpolated piecewise linearly
+        and held constant outside the given range.
+    body_x, body_y: optional volume forces b(x, y) (N/m³) in x (on u) and in y (on w),
+        vectorised callables of (x, y); used by manufactured solutions.  They follow the
+        same history factor.
+    """
+
+    vertical: float = -20.0
+    horizontal: float = 0.0
+    history: str | tuple[tuple[float, float], ...] = "ramp"
+    body_x: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None
+    body_y: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None
+
+    def factor(self, t: np.ndarray | float, final_time: float) -> np.ndarray:
+        """The load factor (dimensionless) at time(s) t (s)."""
+        t = np.asarray(t, dtype=float)
+        if self.history == "ramp":
+            return t / final_time
+        if self.history == "constant":
+            return np.ones_like(t)
+        pts = np.asarray(self.history, dtype=float)
+        return np.interp(t, pts[:, 0], pts[:, 1])
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """The foundation y = Ψ(x) (MODEL-NOTES.md).
+
+    kind: ``"planar"`` (Ψ = level), ``"circular"`` (upper arc of the circle with
+    ``center`` (m) and ``radius`` (m)), ``"table"`` (piecewise linear through the points
+    ``x``, ``y`` (m), which must cover [0, L]).
+    """
+
+    kind: str = "planar"
+    level: float = -0.1
+    center: tuple[float, float] = (0.5, -1.0)
+    radius: float = 0.9
+    x: tuple[float, ...] = ()
+    y: tuple[float, ...] = ()
+
+
+@dataclass(frozen=True)
+class Contact:
+    """Normal compliance −σ_ν = λ_nc (−w − g)₊.
+
+    stiffness: λ_nc; N/m³ (pressure per metre of penetration) for the distributed law,
+        N/m² (force per unit depth per metre) for the nodal law, as the paper states.
+    law: ``"distributed"`` or ``"nodal"`` (see docs/model.md).
+    """
+
+    stiffness: float = 100.0
+    law: str = "distributed"
+
+
+@dataclass(frozen=True)
+class Friction:
+    """Coulomb friction |ξ| ≤ μ p; coefficient: μ ≥ 0 (dimensionless)."""
+
+    coefficient: float = 0.4
+
+
+@dataclass(frozen=True)
+class TimeGrid:
+    """Uniform time grid t_n = n T / N, n = 0..N.  final: T (s); steps: N."""
+
+    final: float = 1.1
+    steps: int = 11
+
+    @property
+    def times(self) -> np.ndarray:
+        """t_1 .. t_N (s)."""
+        return self.final * np.arange(1, self.steps + 1) / self.steps
+
+
+@dataclass(frozen=True)
+class SolverOptions:
+    """Nonlinear and linear solver settings (docs/solver.md).
+
+    linear: ``"direct"`` or ``"cgs-ilu"``.
+    tolerance: relative residual ‖G‖/‖F‖ required at every step.
+    max_iterations: Newton iterations per attempt.
+    augmentation: dimensionless factor κ in r_i = κ K_ii / c_i, the augmented-Lagrangian
+        parameter of the friction projection.
+    bisection_depth: how many times a step may be halved after Newton failed on it.
+    """
+
+    linear: str = "direct"
+    tolerance: float = 1e-10
+    max_iterations: int = 60
+    augmentation: float = 1.0
+    bisection_depth: int = 6
+
+
+@dataclass(frozen=True)
+class Problem:
+    """One complete problem: the data of paper §5 by default."""
+
+    geometry: Geometry = field(default_factory=Geometry)
+    material: Material = field(default_factory=Material)
+    mesh: Mesh = field(default_factory=Mesh)
+    load: Load = field(default_factory=Load)
+    obstacle: Obstacle = field(default_factory=Obstacle)
+    contact: Contact = field(default_factory=Contact)
+    friction: Friction = field(default_factory=Friction)
+    time: TimeGrid = field(default_factory=TimeGrid)
+    solver: SolverOptions = field(default_factory=SolverOptions)
+
+    def replace(self, **sections) -> "Problem":
+        """A copy with whole sections replaced, e.g. ``p.replace(contact=Contact(1e3))``."""
+        return dataclasses.replace(self, **sections)
+
+    def with_values(self, **dotted) -> "Problem":
+        """A copy with single fields replaced by dotted names, e.g.
+        ``p.with_values(**{"contact.stiffness": 1e3, "friction.coefficient": 0.0})``."""
+        sections: dict[str, dict] = {}
+        for key, value in dotted.items():
+            section, _, name = key.partition(".")
+            sections.setdefault(section, {})[name] = value
+        return self.replace(
+            **{s: dataclasses.replace(getattr(self, s), **v) for s, v in sections.items()}
+        )

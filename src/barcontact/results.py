@@ -1,0 +1,181 @@
+"""The Result object and its plain-text writers (summary.json, contact.csv).
+
+A Result holds the state at every nominal time step t_1..t_N that converged:
+displacements, contact quantities at the bottom nodes, element stresses and the
+Newton statistics.  Arrays are stacked along a leading step axis.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .contact import SEPARATED, SLIP, STATUS_NAMES, STICK
+from .mesh import Grid
+from .problem import Problem
+
+
+@dataclass
+class StepRecord:
+    """The converged state at one nominal time step (SI units).
+
+    u: (ny+1, nx+1) horizontal displacement (m); w: (nx+1,) vertical displacement (m);
+    penetration: −w − g (m, signed); pressure: p_i (N/m² distributed, N/m nodal);
+    traction: ξ_i (same units as pressure); status: 0 separated, 1 stick, 2 slip;
+    stress: (ny, nx, 3) σ_xx, σ_yy, σ_xy at element centres (N/m²).
+    """
+
+    step: int
+    time: float
+    u: np.ndarray
+    w: np.ndarray
+    penetration: np.ndarray
+    pressure: np.ndarray
+    traction: np.ndarray
+    status: np.ndarray
+    stress: np.ndarray
+    newton: object = None
+
+
+_STACKED = ("u", "w", "penetration", "pressure", "traction", "status", "stress")
+
+
+@dataclass
+class Result:
+    """A solved history.  Arrays have a leading axis over the converged steps."""
+
+    problem: Problem
+    x: np.ndarray
+    y: np.ndarray
+    gap: np.ndarray
+    steps: list[int] = field(default_factory=list)
+    times: list[float] = field(default_factory=list)
+    records: dict[str, list[np.ndarray]] = field(default_factory=lambda: {k: [] for k in _STACKED})
+    newton_iterations: list[int] = field(default_factory=list)
+    residuals: list[list[float]] = field(default_factory=list)
+    active_set_changes: list[list[int]] = field(default_factory=list)
+    krylov_iterations: list[int] = field(default_factory=list)
+    strategies: list[str] = field(default_factory=list)
+    bisections: list[dict] = field(default_factory=list)
+    converged: bool = True
+    failed_step: int | None = None
+    message: str = ""
+    last_residuals: list[float] = field(default_factory=list)
+    solve_time_s: float = 0.0
+    final_state: np.ndarray | None = None
+
+    @classmethod
+    def empty(cls, problem: Problem, grid: Grid, g: np.ndarray) -> "Result":
+        return cls(problem=problem, x=grid.x.copy(), y=grid.y.copy(), gap=g.copy())
+
+    def append(self, rec: StepRecord, bisections: list[dict]) -> None:
+        self.steps.append(rec.step)
+        self.times.append(rec.time)
+        for k in _STACKED:
+            self.records[k].append(getattr(rec, k))
+        rep = rec.newton
+        self.newton_iterations.append(rep.iterations)
+        self.residuals.append(list(rep.residuals))
+        self.active_set_changes.append(list(rep.active_set_changes))
+        self.krylov_iterations.append(rep.krylov_iterations)
+        self.strategies.append(rep.strategy)
+        self.bisections.extend({"step": rec.step, **b} for b in bisections)
+
+    def fail(self, step: int, report, bisections: list[dict]) -> None:
+        self.converged = False
+        self.failed_step = step
+        self.message = f"step {step}: {report.message}"
+        self.last_residuals = list(report.residuals[-5:])
+        self.bisections.extend({"step": step, **b} for b in bisections)
+
+    def __getattr__(self, name):
+        # Stacked arrays as attributes: result.w has shape (n_steps, nx+1), etc.
+        if name in _STACKED:
+            recs = self.__dict__["records"][name]
+            return np.stack(recs) if recs else np.empty((0,))
+        raise AttributeError(name)
+
+    # ------------------------------------------------------------- summaries
+    def summary(self) -> dict:
+        """The keys of summary.json (docs/results-format.md)."""
+        out = {
+            "converged": self.converged,
+            "steps_completed": len(self.steps),
+            "steps": self.problem.time.steps,
+        }
+        if self.steps:
+            st = self.records["status"][-1]
+            pen = self.records["penetration"][-1]
+            out.update(
+                max_penetration=float(np.max(np.clip(pen, 0.0, None))),
+                tip_deflection=float(self.records["w"][-1][-1]),
+                n_stick=int(np.count_nonzero(st == STICK)),
+                n_slip=int(np.count_nonzero(st == SLIP)),
+                n_separated=int(np.count_nonzero(st == SEPARATED)),
+            )
+        out.update(
+            newton_iterations=list(self.newton_iterations),
+            solve_time_s=float(self.solve_time_s),
+            bisections=list(self.bisections),
+        )
+        if not self.converged:
+            out.update(failed_step=self.failed_step, message=self.message,
+                       last_residuals=self.last_residuals)
+        out["max_relative_residual"] = max((r[-1] for r in self.residuals if r), default=None)
+        return out
+
+    def contact_rows(self, index: int = -1) -> list[dict]:
+        """One dict per bottom node at a stored step (default: the last)."""
+        w = self.records["w"][index]
+        u = self.records["u"][index][0]
+        rows = []
+        for i in range(self.x.size):
+            rows.append({
+                "x": self.x[i], "w": w[i], "u": u[i], "gap": self.gap[i],
+                "penetration": self.records["penetration"][index][i],
+                "pressure": self.records["pressure"][index][i],
+                "traction": self.records["traction"][index][i],
+                "status": STATUS_NAMES[self.records["status"][index][i]],
+            })
+        return rows
+
+
+CONTACT_COLUMNS = ("x", "w", "u", "gap", "penetration", "pressure", "traction", "status")
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    """Write text to a temporary file beside path, then rename it into place, so that a
+    reader never sees half a file."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", newline="") as fh:
+            fh.write(text)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def write_summary(result: Result, path: Path) -> None:
+    atomic_write_text(path, json.dumps(result.summary(), indent=2) + "\n")
+
+
+def write_contact_csv(result: Result, path: Path) -> None:
+    import io
+
+    buf = io.StringIO()
+    wr = csv.DictWriter(buf, fieldnames=CONTACT_COLUMNS)
+    wr.writeheader()
+    for row in result.contact_rows():
+        wr.writerow({k: (repr(float(v)) if k != "status" else v) for k, v in row.items()})
+    atomic_write_text(path, buf.getvalue())
