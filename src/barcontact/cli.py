@@ -54,13 +54,15 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("-v", "--verbose", action="count", default=0,
                      help="log the Newton iterations (-v) on stderr")
     run.set_defaults(handler=cmd_run)
-    for register in _EXTRA_COMMANDS:
-        register(sub)
+    import importlib
+
+    for name in _COMMAND_MODULES:
+        importlib.import_module(f".{name}", __package__).register(sub)
     return parser
 
 
-#: Modules add their own subcommands here (e.g. ``paper``); each is f(subparsers).
-_EXTRA_COMMANDS: list = []
+#: Modules that add their own subcommand; each defines ``register(subparsers)``.
+_COMMAND_MODULES = ("paper", "plotcmd")
 
 
 def prepare_outdir(path: Path, overwrite: bool) -> None:

@@ -1,7 +1,9 @@
 """Linear-solver back ends behind one small interface.
 
-``make_solver(name)`` returns a callable ``solve(A, b) -> (x, krylov_iterations)`` for
-a sparse, possibly non-symmetric Newton matrix A.
+``make_solver(name)`` returns a callable ``solve(K, C, b) -> (x, krylov_iterations)``
+for the Newton matrix J = blockdiag(K, 0) + C: K is the fixed stiffness on the free DOFs
+(n_f × n_f) and C a sparse matrix over (n_f + n_c)² that is non-zero only on the contact
+rows and columns.  Back ends may exploit that structure; the two below just assemble J.
 
 * ``direct``: sparse LU (SuperLU through SciPy).
 * ``cgs-ilu``: the paper's method (§3.2), Conjugate Gradient Squared preconditioned by an
@@ -49,7 +51,22 @@ def solve_cgs_ilu(A: sp.spmatrix, b: np.ndarray, rtol: float = 1e-13,
     return x, count[0]
 
 
-SOLVERS: dict[str, Callable] = {"direct": solve_direct, "cgs-ilu": solve_cgs_ilu}
+def newton_matrix(K, C) -> sp.csc_matrix:
+    """J = blockdiag(K, 0) + C as one sparse matrix."""
+    nc = C.shape[0] - K.shape[0]
+    return (sp.block_diag([sp.csr_matrix(K), sp.csr_matrix((nc, nc))], format="csc")
+            + sp.csc_matrix(C))
+
+
+def _assembled(solve):
+    def wrapped(K, C, b):
+        return solve(newton_matrix(K, C), b)
+    wrapped.__doc__ = solve.__doc__
+    return wrapped
+
+
+SOLVERS: dict[str, Callable] = {"direct": _assembled(solve_direct),
+                                "cgs-ilu": _assembled(solve_cgs_ilu)}
 
 
 def make_solver(name: str) -> Callable:

@@ -98,9 +98,10 @@ class StepSolver:
         cols = np.concatenate([ln.wf, nf + k, ln.uf, ln.wf, nf + k])
         vals = np.concatenate([-ln.c * dp, -ln.c, -ln.c * dP_du, -ln.c * dP_dw,
                                ln.c * (1.0 - dP_dxi)])
+        # The Newton matrix is J = blockdiag(K, 0) + C; C lives on the contact rows and
+        # columns only, which the linear back ends may exploit (K never changes).
         C = sp.coo_matrix((vals, (rows, cols)), shape=(nf + nc, nf + nc))
-        J = sp.bmat([[self.K, None], [None, sp.csr_matrix((nc, nc))]], format="csr") + C.tocsr()
-        return G, status, p, J
+        return G, status, p, C
 
     def scales(self, X, F, stiffness):
         """(scale, floor): the force magnitude that makes the residual relative, and the
@@ -128,8 +129,8 @@ class StepSolver:
             report.residuals.append(float(rel))
             if np.sqrt(2.0 * theta) <= max(self.tolerance * scale, floor):
                 return X, True
-            G, status, _, J = self.evaluate(X, F, u_prev, stiffness, r, want_jacobian=True)
-            dX, kry = self.linear_solve(J, -G)
+            G, status, _, C = self.evaluate(X, F, u_prev, stiffness, r, want_jacobian=True)
+            dX, kry = self.linear_solve(self.K, C, -G)
             report.krylov_iterations += kry
             report.iterations += 1
             # Backtracking Armijo search on θ = ½‖G‖²; the Newton direction gives the
