@@ -59,6 +59,8 @@ class NewtonReport:
     krylov_iterations: int = 0
     strategy: str = "newton"
     message: str = ""
+    #: True when the tolerance was below the rounding floor and the floor decided.
+    rounding_limited: bool = False
 
 
 class StepSolver:
@@ -118,23 +120,59 @@ class StepSolver:
         floor = 64.0 * EPS * (magnitude + np.linalg.norm(F))
         return scale, floor
 
+    def converged(self, theta, scale, floor, report) -> bool:
+        norm = np.sqrt(2.0 * theta)
+        if norm <= self.tolerance * scale:
+            return True
+        if norm <= floor:
+            report.rounding_limited = True
+            return True
+        return False
+
+    def branch(self, X, status, u_prev, r) -> bytes:
+        """The affine piece of G that X lies on: status, and the slip direction."""
+        xi = X[self.nf :]
+        z = xi - r * (X[self.line.uf] - u_prev)
+        return (status.astype(np.int8) * np.where(z > 0, 1, -1).astype(np.int8)).tobytes()
+
     # ------------------------------------------------------------------ Newton
-    def newton(self, X, F, u_prev, stiffness, r, max_iterations, report: NewtonReport):
-        """Damped semi-smooth Newton from X; returns (X, converged)."""
+    def newton(self, X, F, u_prev, stiffness, r, max_iterations, report: NewtonReport,
+               damped: bool = True):
+        """Semi-smooth Newton from X; returns (X, converged).
+
+        damped=False takes full steps: G is affine on each branch (a choice of separated /
+        stick / slip-with-sign per node), so this is an active-set iteration that ends when
+        a branch repeats; a branch seen before that is not the solution is a cycle, and
+        the iteration gives up.  damped=True backtracks on θ instead."""
         G, status, _ = self.evaluate(X, F, u_prev, stiffness, r)
         theta = 0.5 * G @ G
+        seen = {self.branch(X, status, u_prev, r)}
         for _ in range(max_iterations):
             scale, floor = self.scales(X, F, stiffness)
             rel = np.sqrt(2.0 * theta) / scale
             report.residuals.append(float(rel))
-            if np.sqrt(2.0 * theta) <= max(self.tolerance * scale, floor):
+            if self.converged(theta, scale, floor, report):
                 return X, True
             G, status, _, C = self.evaluate(X, F, u_prev, stiffness, r, want_jacobian=True)
+            prev_key = self.branch(X, status, u_prev, r)
             dX, kry = self.linear_solve(self.K, C, -G)
             report.krylov_iterations += kry
             report.iterations += 1
             # Backtracking Armijo search on θ = ½‖G‖²; the Newton direction gives the
             # directional derivative −2θ wherever G is differentiable.
+            if not damped:
+                Xt = X + dX
+                Gt, st, _ = self.evaluate(Xt, F, u_prev, stiffness, r)
+                report.active_set_changes.append(int(np.count_nonzero(st != status)))
+                X, theta = Xt, 0.5 * Gt @ Gt
+                key = self.branch(X, st, u_prev, r)
+                if key in seen and key != prev_key:
+                    scale, floor = self.scales(X, F, stiffness)
+                    if np.sqrt(2.0 * theta) > max(self.tolerance * scale, floor):
+                        report.message = "full-step Newton cycles between active sets"
+                        return X, False
+                seen.add(key)
+                continue
             alpha, accepted = 1.0, False
             while alpha >= 2.0**-30:
                 Xt = X + alpha * dX
@@ -151,7 +189,7 @@ class StepSolver:
             X, theta = Xt, tt
         scale, floor = self.scales(X, F, stiffness)
         report.residuals.append(float(np.sqrt(2.0 * theta) / scale))
-        if np.sqrt(2.0 * theta) <= max(self.tolerance * scale, floor):
+        if self.converged(theta, scale, floor, report):
             return X, True
         report.message = f"no convergence in {max_iterations} iterations"
         return X, False
@@ -160,11 +198,19 @@ class StepSolver:
         """Solve one step from the initial guess X0 with every globalisation stage."""
         ln = self.line
         report = NewtonReport(converged=False)
-        X, ok = self.newton(X0.copy(), F, u_prev, ln.stiffness, ln.r, self.max_iterations, report)
+        X, ok = self.newton(X0.copy(), F, u_prev, ln.stiffness, ln.r, self.max_iterations,
+                            report, damped=False)
         if ok:
             report.converged = True
             return X, report
         first_failure = report.message
+        # Continue from the iterate where the active-set iteration cycled: it is usually
+        # close, and the line search only has to break the cycle.
+        report.strategy = "damped newton"
+        X, ok = self.newton(X, F, u_prev, ln.stiffness, ln.r, self.max_iterations, report)
+        if ok:
+            report.converged = True
+            return X, report
         # Stage 2: smaller augmentation (a smoother path for the friction branches).
         for damping in (1.0 / 8.0, 1.0 / 64.0):
             report.strategy = f"newton, r x {damping:g}"

@@ -172,8 +172,8 @@ class SolverOptions:
 
     linear: str = "direct"
     tolerance: float = 1e-10
-    max_iterations: int = 60
-    augmentation: float = 1.0
+    max_iterations: int = 200
+    augmentation: float = 0.1
     bisection_depth: int = 6
 
 
