@@ -7,8 +7,11 @@ For every bottom node and every step, with Δu the slip increment of that step:
 * stick:      |Δu|                               at stick nodes
 * separated:  |ξ|                                where p = 0
 
-Forces are made relative to max(μ p, max|ξ|, tiny) and increments to max |Δu| over the
-step, so each residual is dimensionless.
+Forces are made relative to max(μ p, max|ξ|, tiny) over the step.  Increments are made
+relative to max(max |Δu|, max |u|) of the bottom fibre at that step: the solver
+determines u to a relative accuracy of about its tolerance, so a step in which the bar
+hardly moves (a load held constant, max |Δu| ~ 1e-12 m) must not turn the rounding-level
+increments of its stick nodes into an O(1) residual.  Each residual is dimensionless.
 """
 
 from __future__ import annotations
@@ -29,7 +32,8 @@ def coulomb_residuals(result) -> dict[str, np.ndarray]:
                                                     "stick", "separated")}
     for n in range(len(result.steps)):
         fscale = max(float(np.max(mu * p[n], initial=0.0)), float(np.max(np.abs(xi[n]), initial=0.0)), 1e-300)
-        uscale = max(float(np.max(np.abs(du[n]), initial=0.0)), 1e-300)
+        uscale = max(float(np.max(np.abs(du[n]), initial=0.0)),
+                     float(np.max(np.abs(u_bottom[n]), initial=0.0)), 1e-300)
         slip, stick, sep = st[n] == SLIP, st[n] == STICK, st[n] == SEPARATED
         out["bound"][n] = np.max(np.clip(np.abs(xi[n]) - mu * p[n], 0, None), initial=0.0) / fscale
         out["slip_bound"][n] = np.max(np.abs(np.abs(xi[n][slip]) - mu * p[n][slip]), initial=0.0) / fscale
