@@ -1,0 +1,517 @@
+"""`barcontact sweep` (issue 7): run lists, validation, the serial and Dask engines,
+resume, failures, and equality with separate `barcontact run` calls.
+
+The cluster tests start real dask.distributed processes on localhost: a LocalCluster of 2
+workers (the embedded default) and a `dask scheduler` + `dask worker` pair (an explicit
+--scheduler address).  They are skipped when dask.distributed is not installed.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import io
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from barcontact import sweep as sw
+from barcontact.config import ConfigError, parse_config
+
+TINY = """\
+[mesh]
+nx = 16
+ny = 2
+
+[time]
+final = 1.1
+steps = 4
+"""
+
+SUMMARY_NUMBERS = ("converged", "steps_completed", "steps", "max_penetration",
+                   "tip_deflection", "n_stick", "n_slip", "n_separated", "newton_iterations",
+                   "bisections", "max_relative_residual")
+
+try:
+    import distributed  # noqa: F401
+
+    HAVE_DASK = True
+except ImportError:
+    HAVE_DASK = False
+needs_dask = pytest.mark.skipif(not HAVE_DASK, reason="dask.distributed not installed")
+
+
+def run_cli(*args) -> tuple[int, str, str]:
+    """barcontact.cli.main in this process: (exit code, stdout, stderr)."""
+    from barcontact.cli import main
+
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        try:
+            rc = main([str(a) for a in args])
+        except SystemExit as exc:  # argparse
+            rc = exc.code
+    return rc, out.getvalue(), err.getvalue()
+
+
+def tiny_config(tmp_path: Path, extra: str = "") -> Path:
+    path = tmp_path / "tiny.toml"
+    path.write_text(TINY + extra, encoding="utf-8")
+    return path
+
+
+def read_rows(path: Path) -> list[dict]:
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def summary(run_dir: Path) -> dict:
+    return json.loads((run_dir / "summary.json").read_text())
+
+
+def assert_same_run(a: Path, b: Path) -> None:
+    """Two OUTDIRs hold the same run: summary numbers and contact.csv exactly equal."""
+    sa, sb = summary(a), summary(b)
+    for key in SUMMARY_NUMBERS:
+        assert sa.get(key) == sb.get(key), (key, sa.get(key), sb.get(key))
+    assert (a / "contact.csv").read_bytes() == (b / "contact.csv").read_bytes()
+
+
+def barcontact_runs(tmp_path: Path, values: list[dict]) -> list[Path]:
+    """Separate `barcontact run` commands (subprocesses, started together), one per dict
+    of values set on TINY; returns their OUTDIRs."""
+    exe = Path(sys.executable).with_name("barcontact")
+    cmd = [str(exe)] if exe.exists() else [sys.executable, "-m", "barcontact.cli"]
+    procs, outs = [], []
+    for i, vals in enumerate(values):
+        extra = "".join(f"\n[{k.split('.')[0]}]\n{k.split('.')[1]} = {v!r}\n"
+                        for k, v in vals.items())
+        cfg = tmp_path / f"single-{i:03d}.toml"
+        cfg.write_text(TINY + extra)
+        outs.append(tmp_path / f"single-{i:03d}")
+        procs.append(subprocess.Popen(cmd + ["run", str(cfg), "-o", str(outs[-1]), "-q"],
+                                      stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                      text=True))
+    for p in procs:
+        _, err = p.communicate(timeout=120)
+        assert p.returncode == 0, err
+    return outs
+
+
+def check_sweep_against_runs(tmp_path: Path, out: Path, values: list[dict]) -> None:
+    """Each run of the sweep equals a separate `barcontact run` of the same config, and
+    its sweep.csv row carries the run's summary numbers."""
+    rows = read_rows(out / "sweep.csv")
+    assert [r["run_id"] for r in rows] == [f"{i:03d}" for i in range(len(values))]
+    singles = barcontact_runs(tmp_path, values)
+    for row, vals, single in zip(rows, values, singles):
+        run_dir = out / "runs" / row["run_id"]
+        assert_same_run(run_dir, single)
+        s = summary(single)
+        for k, v in vals.items():
+            assert float(row[k]) == float(v)
+        assert row["status"] == "ok" and row["converged"] == "true" and row["message"] == ""
+        for k in ("max_penetration", "tip_deflection"):
+            assert float(row[k]) == s[k]
+        for k in ("n_stick", "n_slip", "n_separated"):
+            assert int(row[k]) == s[k]
+        assert int(row["newton_iterations"]) == sum(s["newton_iterations"])
+        # Σ c_i p_i with trapezoid weights (a/2 at the ends, a inside): distributed law
+        with open(single / "contact.csv", newline="") as fh:
+            p = np.array([float(r["pressure"]) for r in csv.DictReader(fh)])
+        a = 1.0 / 16
+        c = np.full(p.size, a)
+        c[[0, -1]] = a / 2
+        assert float(row["total_contact_force"]) == pytest.approx(float(c @ p), rel=1e-12)
+
+
+# ------------------------------------------------------------------ run lists
+def test_split_and_parse_values():
+    assert sw.split_values("1,10, 1e3") == ["1", "10", "1e3"]
+    assert sw.split_values("[0.5,-1],[0.5,-0.9]") == ["[0.5,-1]", "[0.5,-0.9]"]
+    assert sw.split_values('"a,b",c') == ['"a,b"', "c"]
+    assert [sw.parse_value(t) for t in ("1", "1e3", "1.", "nodal", '"nodal"', "true",
+                                        "[0.5, -1]")] == [1, 1000.0, 1.0, "nodal", "nodal",
+                                                          True, [0.5, -1]]
+
+
+def test_expand_product_and_zip():
+    lists = {"contact.stiffness": [1, 10], "friction.coefficient": [0, 0.2, 0.4]}
+    runs = sw.expand(lists)
+    assert len(runs) == 6
+    assert runs[:3] == [{"contact.stiffness": 1, "friction.coefficient": m} for m in (0, 0.2, 0.4)]
+    with pytest.raises(ConfigError, match="same length"):
+        sw.expand(lists, zip_=True)
+    z = sw.expand({"contact.stiffness": [1, 10], "friction.coefficient": [0, 0.4]}, zip_=True)
+    assert z == [{"contact.stiffness": 1, "friction.coefficient": 0},
+                 {"contact.stiffness": 10, "friction.coefficient": 0.4}]
+
+
+def test_sweep_table_and_set_override(tmp_path):
+    cfg = tiny_config(tmp_path, '\n[sweep]\n"contact.stiffness" = [1, 10]\nzip = true\n'
+                                '[sweep.friction]\ncoefficient = [0.0, 0.4]\n')
+    base, keys, zip_, runs = sw.plan(cfg, [], False)
+    assert "sweep" not in base and zip_ is True
+    assert keys == ["contact.stiffness", "friction.coefficient"]
+    assert [(r.problem.contact.stiffness, r.problem.friction.coefficient) for r in runs] == [
+        (1.0, 0.0), (10.0, 0.4)]
+    # --set replaces the table's list of the same key
+    _, _, _, runs = sw.plan(cfg, ["contact.stiffness=5,50"], False)
+    assert [r.problem.contact.stiffness for r in runs] == [5.0, 50.0]
+    assert runs[0].problem == parse_config({"mesh": {"nx": 16, "ny": 2},
+                                            "time": {"final": 1.1, "steps": 4},
+                                            "contact": {"stiffness": 5},
+                                            "friction": {"coefficient": 0.0}})
+
+
+def test_chunks_group_by_mesh_and_problem_diff(tmp_path):
+    cfg = tiny_config(tmp_path)
+    _, _, _, runs = sw.plan(cfg, ["mesh.nx=8,16", "contact.stiffness=1,2,3,4,5"], False)
+    chunks = sw.make_chunks(runs, n_workers=2, chunk_size=8)
+    assert [len(c) for c in chunks] == [3, 2, 3, 2]
+    for c in chunks:
+        assert len({sw.group_key(r.problem) for r in c}) == 1
+    assert [len(c) for c in sw.make_chunks(runs, 1, chunk_size=2)] == [2, 2, 1, 2, 2, 1]
+    base, other = runs[0].problem, runs[7].problem
+    d = sw.problem_diff(base, other)
+    assert d == {"mesh.nx": 16, "contact.stiffness": 3.0}
+    assert base.with_values(**d) == other
+
+
+def test_progress_bar_draws_runs_done_of_total():
+    buf = io.StringIO()
+    bar = sw.Progress(4, 1, enabled=True, stream=buf)
+    bar.advance(2, failed=1)
+    bar.close()
+    text = buf.getvalue()
+    assert "1/4 runs" in text and "3/4 runs, 1 failed" in text and text.endswith("\n")
+    quiet = io.StringIO()
+    sw.Progress(4, enabled=False, stream=quiet).advance()
+    assert quiet.getvalue() == ""
+
+
+def test_progress_bar_on_a_tty_only(tmp_path, monkeypatch):
+    class TTY(io.StringIO):
+        def isatty(self):
+            return True
+
+    cfg = tiny_config(tmp_path)
+    from barcontact.cli import main
+
+    for quiet, expect in ((False, True), (True, False)):
+        err = TTY()
+        monkeypatch.setattr(sys, "stderr", err)
+        with contextlib.redirect_stdout(io.StringIO()):
+            rc = main(["sweep", str(cfg), "-o", str(tmp_path / f"o{quiet}"), "--workers",
+                       "1", "--set", "contact.stiffness=10,100"] + (["-q"] if quiet else []))
+        assert rc == 0
+        assert ("2/2 runs" in err.getvalue()) is expect
+    # not a TTY (run_cli's StringIO): no bar
+    rc, _, err = run_cli("sweep", cfg, "-o", tmp_path / "o3", "--workers", "1",
+                         "--set", "contact.stiffness=10,100")
+    assert rc == 0 and "runs" not in err
+
+
+# ------------------------------------------------------------------ errors
+@pytest.mark.parametrize("args, expect", [
+    (["--set", "contact.stifness=1,10"], ["contact.stifness", "did you mean 'contact.stiffness'"]),
+    (["--set", "stiffness=1,10"], ["stiffness", "did you mean 'contact.stiffness'"]),
+    (["--set", "contact.stiffness=1,-5"], ["contact.stiffness", "expected a finite number >= 0",
+                                          "-5"]),
+    (["--set", "friction.coefficient=0.2,abc"], ["friction.coefficient", "'abc'"]),
+    (["--set", "contact.law=nodal,foo"], ["contact.law", '"distributed", "nodal"']),
+    (["--set", "contact.stiffness=1,10", "--set", "friction.coefficient=0,0.2,0.4", "--zip"],
+     ["--zip", "same length"]),
+    (["--set", "contact.stiffness"], ["--set", "KEY=v1,v2"]),
+    ([], ["nothing to sweep"]),
+    (["--set", "contact.stiffness=1,10", "--workers", "0"], ["--workers"]),
+])
+def test_bad_input_is_one_line_exit_2_nothing_written(tmp_path, args, expect):
+    cfg = tiny_config(tmp_path)
+    out = tmp_path / "out"
+    rc, stdout, err = run_cli("sweep", cfg, "-o", out, "--workers", "1", *args)
+    assert rc == 2
+    assert len(err.strip().splitlines()) == 1, err
+    for e in expect:
+        assert e in err, err
+    assert not out.exists()
+
+
+def test_bad_sweep_table_key(tmp_path):
+    cfg = tiny_config(tmp_path, '\n[sweep]\n"friction.coeficient" = [0, 0.4]\n')
+    rc, _, err = run_cli("sweep", cfg, "-o", tmp_path / "out", "--workers", "1")
+    assert rc == 2 and "friction.coeficient" in err and "[sweep]" in err
+    assert "did you mean 'friction.coefficient'" in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_without_dask_a_clear_message_and_serial_still_works(tmp_path, monkeypatch):
+    monkeypatch.setitem(sys.modules, "distributed", None)  # import distributed fails
+    cfg = tiny_config(tmp_path)
+    rc, _, err = run_cli("sweep", cfg, "-o", tmp_path / "out", "--workers", "2",
+                         "--set", "contact.stiffness=10,100")
+    assert rc == 2 and "pip install barcontact[dask]" in err
+    assert len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "out").exists()
+    rc, _, err = run_cli("sweep", cfg, "-o", tmp_path / "out", "--workers", "1", "-q",
+                         "--set", "contact.stiffness=10,100")
+    assert rc == 0, err
+    assert len(read_rows(tmp_path / "out" / "sweep.csv")) == 2
+
+
+# ------------------------------------------------------------------ failures, resume
+def test_failed_runs_are_recorded_and_the_others_go_on(tmp_path, monkeypatch):
+    import barcontact
+
+    real = barcontact.solve
+
+    def solve(problem, on_step=None):
+        if problem.contact.stiffness == 50.0:
+            raise RuntimeError("boom")
+        return real(problem, on_step=on_step)
+
+    def solve_many(problem, overrides):
+        raise RuntimeError("solve_many broke")
+
+    monkeypatch.setattr(barcontact, "solve", solve)
+    # a chunk whose solve_many raises is solved run by run: only the bad run fails
+    monkeypatch.setattr(barcontact, "solve_many", solve_many, raising=False)
+    cfg = tiny_config(tmp_path, "\n[solver]\nbisection_depth = 0\n")
+    out = tmp_path / "out"
+    rc, stdout, err = run_cli("sweep", cfg, "-o", out, "--workers", "1",
+                              "--set", "solver.max_iterations=1,200",
+                              "--set", "contact.stiffness=50,100")
+    assert rc == 3
+    rows = {r["run_id"]: r for r in read_rows(out / "sweep.csv")}
+    assert [rows[i]["status"] for i in ("000", "001", "002", "003")] == [
+        "failed", "failed", "failed", "ok"]
+    assert rows["000"]["message"] == rows["002"]["message"] == "RuntimeError: boom"
+    assert (out / "runs" / "000" / "error.txt").read_text().startswith("RuntimeError: boom")
+    assert "no convergence" in rows["001"]["message"] and rows["001"]["converged"] == "false"
+    assert summary(out / "runs" / "001")["converged"] is False
+    assert rows["003"]["converged"] == "true" and float(rows["003"]["max_penetration"]) > 0
+    assert (out / "sweep.png").stat().st_size > 0
+    assert "3 sweep run(s) failed" in err
+
+
+def test_resume_reruns_only_missing_or_failed_runs(tmp_path, monkeypatch):
+    cfg = tiny_config(tmp_path)
+    out = tmp_path / "out"
+    args = ("sweep", cfg, "-o", out, "--workers", "1", "-q", "--chunk-size", "1",
+            "--set", "contact.stiffness=10,20,30,40,50")
+    solved: list[float] = []
+    real = sw.solve_runs
+
+    def interrupted(problems):
+        if len(solved) == 3:
+            raise KeyboardInterrupt  # the sweep dies after 3 runs
+        solved.extend(p.contact.stiffness for p in problems)
+        return real(problems)
+
+    monkeypatch.setattr(sw, "solve_runs", interrupted)
+    rc, _, err = run_cli(*args)
+    assert rc == 130
+    rows = read_rows(out / "sweep.csv")
+    assert [r["run_id"] for r in rows] == ["000", "001", "002"]  # written as runs finished
+    assert not (out / "runs" / "003").exists()
+    # mark one finished run failed, delete another
+    s = summary(out / "runs" / "001")
+    s["converged"] = False
+    (out / "runs" / "001" / "summary.json").write_text(json.dumps(s))
+    mtime = (out / "runs" / "000" / "summary.json").stat().st_mtime_ns
+    solved.clear()
+
+    def recording(problems):
+        solved.extend(p.contact.stiffness for p in problems)
+        return real(problems)
+
+    monkeypatch.setattr(sw, "solve_runs", recording)
+    # without --resume the existing OUTDIR is refused
+    assert run_cli(*args)[0] == 2
+    rc, _, err = run_cli(*args, "--resume")
+    assert rc == 0, err
+    assert sorted(solved) == [20.0, 40.0, 50.0]
+    assert (out / "runs" / "000" / "summary.json").stat().st_mtime_ns == mtime
+    rows = read_rows(out / "sweep.csv")
+    assert [r["run_id"] for r in rows] == ["000", "001", "002", "003", "004"]
+    assert all(r["status"] == "ok" for r in rows)
+    # a resumed sweep has the same rows as an uninterrupted one (except the timings)
+    monkeypatch.setattr(sw, "solve_runs", real)
+    fresh = tmp_path / "fresh"
+    assert run_cli(*args[:3], fresh, *args[4:])[0] == 0
+    strip = [{k: v for k, v in r.items() if k != "solve_time_s"} for r in rows]
+    assert strip == [{k: v for k, v in r.items() if k != "solve_time_s"}
+                     for r in read_rows(fresh / "sweep.csv")]
+    # a complete sweep resumes to nothing; a changed sweep is refused
+    solved.clear()
+    monkeypatch.setattr(sw, "solve_runs", recording)
+    assert run_cli(*args, "--resume")[0] == 0 and solved == []
+    rc, _, err = run_cli(*args[:-1], "contact.stiffness=10,20", "--resume")
+    assert rc == 2 and "different sweep" in err
+
+
+# ------------------------------------------------------------------ Dask
+@needs_dask
+def test_local_cluster_two_workers_equals_separate_runs(tmp_path, monkeypatch):
+    seen = {}
+    real_run = sw.DaskEngine.run
+
+    def run(self, chunks, items, outdir, on_done):
+        seen["workers"] = len(self.client.scheduler_info()["workers"])
+        seen["chunks"] = [len(c) for c in chunks]
+        return real_run(self, chunks, items, outdir, on_done)
+
+    monkeypatch.setattr(sw.DaskEngine, "run", run)
+    cfg = tiny_config(tmp_path)
+    out = tmp_path / "out"
+    rc, stdout, err = run_cli("sweep", cfg, "-o", out, "--workers", "2", "-q",
+                              "--set", "contact.stiffness=10,100,1000",
+                              "--set", "friction.coefficient=0.0,0.4")
+    assert rc == 0, err
+    assert seen == {"workers": 2, "chunks": [3, 3]}  # one task per group per worker
+    values = [{"contact.stiffness": k, "friction.coefficient": m}
+              for k in (10.0, 100.0, 1000.0) for m in (0.0, 0.4)]
+    check_sweep_against_runs(tmp_path, out, values)
+    for name in ("sweep.png", "sweep.json"):
+        assert (out / name).exists()
+    for f in ("summary.json", "contact.csv", "config.toml"):
+        assert (out / "runs" / "004" / f).exists()
+
+
+def kill_worker_on_run_002(items, *args):
+    """A sweep task that kills its worker process when it gets run 002."""
+    from barcontact.sweep import solve_chunk
+
+    if any(item[0] == "002" for item in items):
+        os._exit(1)
+    return solve_chunk(items, *args)
+
+
+def kill_worker_after_writing_run_002(items, *args):
+    """A sweep task that writes run 002's files, then kills its worker process."""
+    from barcontact.sweep import solve_chunk
+
+    out = solve_chunk(items, *args)
+    if any(item[0] == "002" for item in items):
+        os._exit(1)
+    return out
+
+
+@needs_dask
+@pytest.mark.parametrize("when", ["before", "after"])
+def test_a_killed_worker_loses_no_finished_run(tmp_path, monkeypatch, when):
+    import dask
+
+    killer = kill_worker_on_run_002 if when == "before" else kill_worker_after_writing_run_002
+    monkeypatch.setattr(sw, "solve_chunk", killer)
+    cfg = tiny_config(tmp_path)
+    out = tmp_path / "out"
+    args = ("sweep", cfg, "-o", out, "-q", "--chunk-size", "1",
+            "--set", "contact.stiffness=10,20,30,40,50")
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
+        rc, _, err = run_cli(*args, "--workers", "2")
+    rows = {r["run_id"]: r for r in read_rows(out / "sweep.csv")}
+    assert sorted(rows) == ["000", "001", "002", "003", "004"]  # every run recorded
+    if when == "before":
+        assert rows["002"]["status"] == "failed" and "KilledWorker" in rows["002"]["message"]
+    else:  # its worker died after writing runs/002 completely: the run is kept
+        assert rows["002"]["status"] == "ok" and sw.is_complete(out / "runs" / "002")
+    # A task queued on the dying worker may be counted as failed too (allowed-failures
+    # is 0 here); every run that finished is on disk.
+    ok = [i for i, r in rows.items() if r["status"] == "ok"]
+    failed = [i for i, r in rows.items() if r["status"] != "ok"]
+    assert ok and all(sw.is_complete(out / "runs" / i) for i in ok)
+    assert all("KilledWorker" in rows[i]["message"] for i in failed)
+    assert rc == (3 if failed else 0), err
+    # resume re-runs the failed runs only, here serially
+    monkeypatch.undo()
+    solved = []
+    real = sw.solve_runs
+    monkeypatch.setattr(sw, "solve_runs",
+                        lambda ps: solved.extend(p.contact.stiffness for p in ps) or real(ps))
+    rc, _, err = run_cli(*args, "--workers", "1", "--resume")
+    assert rc == 0, err
+    assert sorted(solved) == [10.0 * (int(i) + 1) for i in sorted(failed)]
+    assert all(r["status"] == "ok" for r in read_rows(out / "sweep.csv"))
+
+
+@pytest.fixture
+def dask_scheduler(tmp_path):
+    """A real `dask scheduler` and `dask worker --nworkers 2` on localhost; yields the
+    scheduler address."""
+    sched_file = tmp_path / "scheduler.json"
+    env = dict(os.environ, PYTHONWARNINGS="ignore")
+    common = ["--no-dashboard"]
+    procs = [subprocess.Popen(
+        [sys.executable, "-m", "dask", "scheduler", "--host", "127.0.0.1", "--port", "0",
+         "--scheduler-file", str(sched_file), *common],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)]
+    try:
+        deadline = time.monotonic() + 60
+        while not (sched_file.exists() and sched_file.stat().st_size):
+            assert time.monotonic() < deadline, "dask scheduler did not start"
+            time.sleep(0.1)
+        time.sleep(0.2)
+        address = json.loads(sched_file.read_text())["address"]
+        procs.append(subprocess.Popen(
+            [sys.executable, "-m", "dask", "worker", address, "--nworkers", "2",
+             "--nthreads", "1", "--host", "127.0.0.1", *common],
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env))
+        from distributed import Client
+
+        with Client(address, timeout=30) as client:
+            client.wait_for_workers(2, timeout=60)
+        yield address
+    finally:
+        for p in reversed(procs):  # the workers first, then the scheduler
+            p.terminate()
+            try:
+                p.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+
+
+@needs_dask
+def test_explicit_scheduler_address(tmp_path, dask_scheduler):
+    cfg = tiny_config(tmp_path)
+    out = tmp_path / "out"
+    rc, stdout, err = run_cli("sweep", cfg, "-o", out, "--scheduler", dask_scheduler, "-q",
+                              "--zip", "--set", "contact.stiffness=10,100,1000",
+                              "--set", "friction.coefficient=0.0,0.2,0.4")
+    assert rc == 0, err
+    values = [{"contact.stiffness": k, "friction.coefficient": m}
+              for k, m in ((10.0, 0.0), (100.0, 0.2), (1000.0, 0.4))]
+    check_sweep_against_runs(tmp_path, out, values)
+    # --shared-output: the workers write runs/<id>/ themselves; the same files result
+    shared = tmp_path / "shared"
+    rc, _, err = run_cli("sweep", cfg, "-o", shared, "--scheduler", dask_scheduler, "-q",
+                         "--zip", "--shared-output", "--set", "contact.stiffness=10,100,1000",
+                         "--set", "friction.coefficient=0.0,0.2,0.4")
+    assert rc == 0, err
+    for i in ("000", "001", "002"):
+        assert_same_run(out / "runs" / i, shared / "runs" / i)
+
+
+@needs_dask
+def test_unreachable_scheduler_is_a_clean_error(tmp_path, monkeypatch):
+    import socket
+
+    with socket.socket() as s:  # a free port nobody listens on
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    real_init = sw.DaskEngine.__init__
+    monkeypatch.setattr(sw.DaskEngine, "__init__",
+                        lambda self, w, sched, timeout=10.0, **kw:
+                        real_init(self, w, sched, timeout=1.0, **kw))
+    cfg = tiny_config(tmp_path)
+    rc, _, err = run_cli("sweep", cfg, "-o", tmp_path / "out", "--scheduler",
+                         f"tcp://127.0.0.1:{port}", "--set", "contact.stiffness=10,100")
+    assert rc == 2 and "cannot connect" in err and len(err.strip().splitlines()) == 1
+    assert not (tmp_path / "out").exists()
