@@ -1,0 +1,528 @@
+"""The fast path: semi-smooth Newton condensed onto the contact line (docs/solver.md).
+
+K never changes and only the 2 nx contact DOFs (bottom u and w) and ξ are nonlinear, so
+each step is solved on the condensed unknowns
+
+    Xc = [u_bottom (nc), w (nc), β, ξ (nc)]
+
+with the Schur complement S of ``fastdiag.StripOperator`` in place of K.  The interior
+displacement is never iterated: it is d_i = K_ii⁻¹(F_i − K_ic d_c) + β e, where
+e = K_ii⁻¹ G_i(X0) is the interior residual of the step's starting point and β a single
+extra unknown with the residual row η β (η = ‖G_i(X0)‖).  The full Newton keeps its
+interior residual at (1 − α) times the previous one after a step of length α; the row
+η β reproduces exactly that, so the condensed iterates, residual norms, line-search
+decisions and reports are those of the plain full Newton (in exact arithmetic) — the
+globalisation in ``newton.StepSolver.newton/solve`` is inherited unchanged.
+
+The condensed Newton matrix (``CondensedNewtonMatrix``) is S plus per-node terms; it is
+solved by one dense factorisation of an earlier Newton matrix plus a Woodbury correction
+for the nodes whose branch changed since, refactorising when that rank grows too large.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import contextlib
+import time
+
+import numpy as np
+import scipy.linalg as sla
+
+from ._blas import single_blas_thread
+from .contact import friction_projection, normal_pressure
+from .fastdiag import StripOperator
+from .linalg import LinearSolverError
+from .newton import EPS, ContactLine, NewtonReport, StepSolver
+
+
+#: Dense systems up to this size run with one BLAS thread (docs/solver.md): measured on
+#: the 2-core benchmark machine, the thread hand-off cost more than it saved at every
+#: size of the paper meshes, so the limit is set above all of them.
+SMALL_DENSE = 1 << 30
+#: Condensed systems up to this size start every step from a fresh factorisation (see
+#: FastPath._solve).
+RESET_EVERY_STEP_MAX = 512
+_potrf = sla.lapack.dpotrf
+_potrs = sla.lapack.dpotrs
+
+
+@contextlib.contextmanager
+def _nothing():
+    yield
+
+
+@dataclass
+class NodeJacobian:
+    """The contact part of the Newton matrix, per contact node i (condensed layout):
+
+    h: the (w_i, w_i) term −c dp/dw; a, bb, g: the ξ_i row −c dP/dΔu, −c dP/dw, c(1 − dP/dξ).
+    The equilibrium rows also carry the constant −c on (u_i, ξ_i)."""
+
+    h: np.ndarray
+    a: np.ndarray
+    bb: np.ndarray
+    g: np.ndarray
+
+
+@dataclass
+class LinearStats:
+    """What the condensed linear solver did (for the benchmark and the docs)."""
+
+    factorizations: int = 0
+    woodbury_solves: int = 0
+    direct_solves: int = 0
+    refinements: int = 0
+    max_rank: int = 0
+    factor_time_s: float = 0.0
+    schur_time_s: float = 0.0
+
+
+class CondensedNewtonMatrix:
+    """Solves J(σ) x = b for the condensed Newton matrix of the current branch σ.
+
+    J rows (n = nc):  u: S_u· d + ρ_u β − c ξ;  w: S_w· d + ρ_w β + h w;  β: η' β;
+    ξ: a u + bb w + g ξ.  A base branch σ0 is factorised once (ξ and the stick u
+    eliminated node by node, then a dense LU/Cholesky of the rest); other branches are
+    solved with the Woodbury identity on the rows that differ from σ0.
+    """
+
+    def __init__(self, S: np.ndarray, op: StripOperator, c: np.ndarray,
+                 stats: LinearStats | None = None, max_rank: int | None = None,
+                 shared: "FastShared | None" = None):
+        self.S = S
+        self.shared = shared
+        self.op = op
+        self.c = c
+        self.n = n = c.size
+        self.rho = np.zeros(2 * n)
+        self.eta = 1.0
+        self.stats = stats or LinearStats()
+        # Woodbury columns cost one base solve each, BLAS-3 batched; past ~n_R/8 of
+        # them a fresh factorisation is cheaper.  Small systems are overhead-bound, so
+        # they tolerate a larger rank.
+        self.max_rank = max_rank if max_rank is not None else max(64, (2 * n) // 4)
+        self.base: NodeJacobian | None = None
+
+    def set_interior(self, rho: np.ndarray, eta: float):
+        """The interior-residual column ρ = K_ci e and row η of the current step."""
+        self.rho = rho
+        self.eta = eta if eta > 0.0 else 1.0
+
+    # ----------------------------------------------------------- base branch
+    def factor(self, jac: NodeJacobian):
+        """Make σ (given by its node rows ``jac``) the base branch and factorise it."""
+        t0 = time.perf_counter()
+        n, S, c = self.n, self.S, self.c
+        g0, a0, bb0 = jac.g, jac.a, jac.bb
+        stick = g0 == 0.0
+        if np.any(stick & ((a0 == 0.0) | (bb0 != 0.0))):
+            raise LinearSolverError("fast path: a node row with dP/dξ = 1 and no Δu term")
+        T = np.flatnonzero(stick)
+        N = np.flatnonzero(~stick)
+        R = np.concatenate([N, n + np.arange(n)])
+        nN = N.size
+        # Free the previous base first: at nx = 2048 each of these is ~100 MiB.
+        self._fac = self._zbuf = self.S_RT = self.S_T = None
+        trivial = not T.size and not np.any(jac.h) and not np.any(a0) and not np.any(bb0)
+        if trivial and self.shared is not None:
+            # Every node separated: the reduced matrix is S itself, factorised once per
+            # geometry + material + mesh (FastShared).
+            self._fac = ("chol", (self.shared.cholesky(),))
+        else:
+            self._fac = self._factor_reduced(S, R, N, c[N] * a0[N] / g0[N], c[N] * bb0[N] / g0[N],
+                                             jac.h)
+        self.T, self.N, self.R = T, N, R
+        self.S_RT = S[np.ix_(R, T)] if T.size else None
+        self.S_T = S[T, :] if T.size else None
+        self.base = NodeJacobian(jac.h.copy(), a0.copy(), bb0.copy(), g0.copy())
+        self._pre = {"c_g": c[N] / g0[N], "aN": a0[N], "bbN": bb0[N], "gN": g0[N],
+                     "aT": a0[T], "cT": c[T]}
+        self._zslot: dict[tuple[int, int], int] = {}
+        # Column-major, so that the first _zcount columns are one contiguous block.
+        self._zbuf = np.empty((3 * n + 1, 0), order="F")
+        self._zcount = 0
+        self._cap_key = None
+        self.stats.factorizations += 1
+        self.stats.factor_time_s += time.perf_counter() - t0
+
+    def _factor_reduced(self, S, R, N, diag_u, coup_uw, h):
+        n, nN = self.n, N.size
+
+        def build():
+            A = S[np.ix_(R, R)]
+            q = np.arange(nN)
+            A[q, q] += diag_u
+            A[nN + np.arange(n), nN + np.arange(n)] += h
+            return A
+
+        if not np.any(coup_uw):
+            # Symmetric (no slip coupling): try Cholesky, which also proves definiteness.
+            ch, info = _potrf(build(), lower=0, overwrite_a=1, clean=0)
+            if info == 0:
+                return ("chol", (ch,))
+        A = build()
+        A[np.arange(nN), nN + N] += coup_uw
+        lu, piv, info = sla.lapack.dgetrf(A, overwrite_a=True)
+        if info != 0:
+            raise LinearSolverError(f"fast path: singular condensed Newton matrix (info={info})")
+        return ("lu", (lu, piv))
+
+    def _fac_solve(self, r):
+        kind, f = self._fac
+        if kind == "chol":
+            x, info = _potrs(f[0], r)
+        else:
+            x, info = sla.lapack.dgetrs(f[0], f[1], r)
+        if info != 0:
+            raise LinearSolverError(f"fast path: triangular solve failed (info={info})")
+        return x
+
+    def base_solve(self, B):
+        """J(σ0)⁻¹ B for B of shape (3n+1,) or (3n+1, m)."""
+        if B.ndim == 1:
+            return self._base_solve_vec(B)
+        n, pre = self.n, self._pre
+        T, N = self.T, self.N
+        xb = B[2 * n] / self.eta
+        r_u = B[:n] - self.rho[:n, None] * xb
+        r_w = B[n:2 * n] - self.rho[n:, None] * xb
+        r_x = B[2 * n + 1:]
+        rhs = np.concatenate([r_u[N] + pre["c_g"][:, None] * r_x[N], r_w])
+        if T.size:
+            x_uT = r_x[T] / pre["aT"][:, None]
+            rhs -= self.S_RT @ x_uT
+        xR = self._fac_solve(rhs)
+        X = np.empty_like(B)
+        X[:n][N] = xR[: N.size]
+        X[n:2 * n] = xR[N.size:]
+        X[2 * n] = xb
+        X[2 * n + 1:][N] = (r_x[N] - pre["aN"][:, None] * X[:n][N]
+                            - pre["bbN"][:, None] * X[n:2 * n][N]) / pre["gN"][:, None]
+        if T.size:
+            X[:n][T] = x_uT
+            X[2 * n + 1:][T] = (self.S_T @ X[:2 * n] - r_u[T]) / pre["cT"][:, None]
+        return X
+
+    def _base_solve_vec(self, b):
+        n, pre = self.n, self._pre
+        T, N, nN = self.T, self.N, self.N.size
+        xb = b[2 * n] / self.eta
+        r = b[:2 * n] - self.rho * xb
+        r_x = b[2 * n + 1:]
+        rhs = r[self.R]
+        rhs[:nN] += pre["c_g"] * r_x[N]
+        if T.size:
+            x_uT = r_x[T] / pre["aT"]
+            rhs -= self.S_RT @ x_uT
+        xR = self._fac_solve(rhs)
+        x = np.empty_like(b)
+        x[self.R] = xR
+        x[2 * n] = xb
+        x[2 * n + 1:][N] = (r_x[N] - pre["aN"] * xR[:nN] - pre["bbN"] * xR[nN:][N]) / pre["gN"]
+        if T.size:
+            x[T] = x_uT
+            x[2 * n + 1:][T] = (self.S_T @ x[:2 * n] - r[T]) / pre["cT"]
+        return x
+
+    # ---------------------------------------------------------------- apply J
+    def apply(self, jac: NodeJacobian, x):
+        n, c = self.n, self.c
+        d, xb, xi = x[:2 * n], x[2 * n], x[2 * n + 1:]
+        y = np.empty_like(x)
+        Sd = self.op.S_matvec(d) if n > 256 else self.S @ d
+        y[:n] = Sd[:n] + self.rho[:n] * xb - c * xi
+        y[n:2 * n] = Sd[n:] + self.rho[n:] * xb + jac.h * d[n:]
+        y[2 * n] = self.eta * xb
+        y[2 * n + 1:] = jac.a * d[:n] + jac.bb * d[n:] + jac.g * xi
+        return y
+
+    # ---------------------------------------------------------------- solve
+    def __call__(self, _K, jac: NodeJacobian, b):
+        x = self.solve(jac, b)
+        return x, 0
+
+    def _changes(self, jac):
+        b0 = self.base
+        dh = jac.h - b0.h
+        da, dbb, dg = jac.a - b0.a, jac.bb - b0.bb, jac.g - b0.g
+        qw = np.flatnonzero(dh != 0.0)
+        qx = np.flatnonzero((da != 0.0) | (dbb != 0.0) | (dg != 0.0))
+        return qw, qx, dh, da, dbb, dg
+
+    def _columns(self, qw, qx):
+        """Slots of the cached columns J(σ0)⁻¹ e_r, r = w_i for i in qw and ξ_i for i in
+        qx; the missing ones are computed in one batched base solve."""
+        n, slot = self.n, self._zslot
+        want = [(0, i) for i in qw.tolist()] + [(1, i) for i in qx.tolist()]
+        missing = [k for k in want if k not in slot]
+        if missing:
+            E = np.zeros((3 * n + 1, len(missing)))
+            rows = [i + (n if kind == 0 else 2 * n + 1) for kind, i in missing]
+            E[rows, np.arange(len(missing))] = 1.0
+            Z = self.base_solve(E)
+            need = self._zcount + len(missing)
+            if need > self._zbuf.shape[1]:
+                grow = np.empty((3 * n + 1, max(need, 2 * self._zbuf.shape[1], 16)), order="F")
+                grow[:, : self._zcount] = self._zbuf[:, : self._zcount]
+                self._zbuf = grow
+            self._zbuf[:, self._zcount:need] = Z
+            for k, key in enumerate(missing):
+                slot[key] = self._zcount + k
+            self._zcount = need
+        return np.fromiter((slot[k] for k in want), dtype=np.intp, count=len(want))
+
+    def solve(self, jac: NodeJacobian, b):
+        if self.base is None:
+            self.factor(jac)
+        qw, qx, dh, da, dbb, dg = self._changes(jac)
+        if qw.size + qx.size > self.max_rank:
+            self.factor(jac)
+            qw = qx = np.empty(0, dtype=int)
+        if qw.size + qx.size == 0:
+            self.stats.direct_solves += 1
+            return self.base_solve(b)
+        x = self._woodbury(jac, b, qw, qx, dh, da, dbb, dg)
+        # One step of iterative refinement guards the Woodbury correction's accuracy.
+        res = b - self.apply(jac, x)
+        nb = np.linalg.norm(b)
+        if np.linalg.norm(res) > 1e-10 * nb:
+            x = x + self._woodbury(jac, res, qw, qx, dh, da, dbb, dg)
+            self.stats.refinements += 1
+            res = b - self.apply(jac, x)
+            if np.linalg.norm(res) > 1e-8 * nb:
+                self.factor(jac)
+                self.stats.direct_solves += 1
+                return self.base_solve(b)
+        return x
+
+    def _woodbury(self, jac, b, qw, qx, dh, da, dbb, dg):
+        n = self.n
+        self.stats.woodbury_solves += 1
+        self.stats.max_rank = max(self.stats.max_rank, qw.size + qx.size)
+        slots = self._columns(qw, qx)
+        y = self.base_solve(b)
+        u_r, w_r, x_r = qx, n + qx, 2 * n + 1 + qx
+        key = (slots.tobytes(), dh[qw].tobytes(), da[qx].tobytes(), dbb[qx].tobytes(),
+               dg[qx].tobytes())
+        if self._cap_key != key:
+            # Vᵀ Z from the rows V touches only: O(rank²), Z itself is never copied.
+            Zb = self._zbuf
+            top = dh[qw][:, None] * Zb[np.ix_(n + qw, slots)]
+            bot = (da[qx][:, None] * Zb[np.ix_(u_r, slots)]
+                   + dbb[qx][:, None] * Zb[np.ix_(w_r, slots)]
+                   + dg[qx][:, None] * Zb[np.ix_(x_r, slots)])
+            cap = np.concatenate([top, bot])
+            cap[np.diag_indices_from(cap)] += 1.0
+            lu, piv, info = sla.lapack.dgetrf(cap, overwrite_a=True)
+            if info != 0:
+                raise LinearSolverError(f"fast path: singular capacitance matrix (info={info})")
+            self._cap_key, self._cap = key, (lu, piv)
+        vy = np.concatenate([dh[qw] * y[n + qw],
+                             da[qx] * y[u_r] + dbb[qx] * y[w_r] + dg[qx] * y[x_r]])
+        z, info = sla.lapack.dgetrs(*self._cap, vy)
+        zfull = np.zeros(self._zcount)
+        zfull[slots] = z
+        return y - self._zbuf[:, : self._zcount] @ zfull
+
+
+class CondensedStepSolver(StepSolver):
+    """``StepSolver`` on the condensed unknowns; ``newton`` and ``solve`` (the
+    globalisation) are inherited, ``evaluate`` and ``scales`` work on the contact line."""
+
+    def __init__(self, fast: "FastPath", line: ContactLine, linear: CondensedNewtonMatrix,
+                 tolerance: float, max_iterations: int):
+        n = line.c.size
+        self.fast = fast
+        self.K = None
+        self.line = ContactLine(uf=np.arange(n), wf=n + np.arange(n), c=line.c, g=line.g,
+                                stiffness=line.stiffness, mu=line.mu, r=line.r)
+        self.linear_solve = linear
+        self.tolerance = tolerance
+        self.max_iterations = max_iterations
+        self.nf = 2 * n + 1
+        self.nc = n
+        self._last = None
+        self._gfin = np.where(np.isfinite(line.g), np.abs(line.g), 0.0)
+
+    def _c_stiff_mask(self, stiffness, p):
+        return np.where(p > 0, self.line.c * stiffness, 0.0)
+
+    def evaluate(self, X, F, u_prev, stiffness, r, want_jacobian=False):
+        ln, n, lin = self.line, self.nc, self.linear_solve
+        u, w, beta, xi = X[:n], X[n:2 * n], X[2 * n], X[2 * n + 1:]
+        p, dp = normal_pressure(w, ln.g, stiffness)
+        du = u - u_prev
+        P, status, dP_dxi, dP_du, dP_dw = friction_projection(xi, du, p, dp, ln.mu, r)
+        Sd = self.fast.S_matvec(X[:2 * n])
+        G = np.empty_like(X)
+        G[:n] = Sd[:n] + lin.rho[:n] * beta - F[:n] - ln.c * xi
+        G[n:2 * n] = Sd[n:] + lin.rho[n:] * beta - F[n:2 * n] - ln.c * p
+        G[2 * n] = self.fast.eta * beta
+        G[2 * n + 1:] = ln.c * (xi - P)
+        self._last = (X, X.copy(), float(np.sqrt(G @ G)), stiffness, p)
+        if not want_jacobian:
+            return G, status, p
+        jac = NodeJacobian(h=-ln.c * dp, a=-ln.c * dP_du, bb=-ln.c * dP_dw,
+                           g=ln.c * (1.0 - dP_dxi))
+        return G, status, p, jac
+
+    def scales(self, X, F, stiffness):
+        ln, n = self.line, self.nc
+        w, xi = X[n:2 * n], X[2 * n + 1:]
+        last = self._last
+        hit = last is not None and last[0] is X and np.array_equal(last[1], X)
+        p = last[4] if hit and last[3] == stiffness else normal_pressure(w, ln.g, stiffness)[0]
+        contact = np.concatenate([ln.c * p, ln.c * xi])
+        Fn = self.fast.F_norm
+        scale = max(Fn, np.linalg.norm(contact), 1e-300)
+        pen = np.linalg.norm(self._c_stiff_mask(stiffness, p) * (np.abs(w) + self._gfin))
+        # The full Newton's floor is 64 ε (‖|K||d|‖ + penalty + ‖F‖).  ‖|K||d|‖ needs the
+        # interior; an O(nx log nx) upper bound decides whether it can matter.
+        res = last[2] if hit else None
+        hi = 64.0 * EPS * (self.fast.absK_norm * self.fast.norm_bound(X) + pen + Fn)
+        if res is not None and res > hi * 1.001:
+            return scale, hi
+        magnitude = np.linalg.norm(self.fast.absK_apply(self.fast.prolong(X))) + pen
+        return scale, 64.0 * EPS * (magnitude + Fn)
+
+
+class FastPath:
+    """The condensed solver of one Discretization; ``solve`` has the signature of
+    ``StepSolver.solve`` on the full Newton vector X = [free displacements, ξ]."""
+
+    def __init__(self, disc, solver_options, shared: "FastShared | None" = None):
+        self.disc = disc
+        grid = disc.grid
+        nx, ny = grid.nx, grid.ny
+        self.shared = shared if shared is not None else FastShared.build(disc)
+        self.op = self.shared.op
+        n = nx
+        ln = disc.line
+        # The free-DOF layout the operator assumes (Grid.free_dofs order).
+        if not (np.array_equal(ln.uf, np.arange(n))
+                and np.array_equal(ln.wf, n * (ny + 1) + np.arange(n))):
+            raise RuntimeError("fast path: unexpected free-DOF layout")
+        self.n = n
+        self.nf = n * (ny + 2)
+        self.stats = LinearStats(schur_time_s=self.shared.schur_time_s)
+        self.linear = CondensedNewtonMatrix(self.shared.S, self.op, ln.c, self.stats,
+                                            shared=self.shared)
+        self.step_solver = CondensedStepSolver(self, ln, self.linear, solver_options.tolerance,
+                                               solver_options.max_iterations)
+        self.line = ln
+        self.eta = 0.0
+        self.F_norm = 0.0
+        self.absK_norm = self.op.absK_norm()
+        self._Y_F = None
+        self._E = None
+
+    def S_matvec(self, d_c):
+        if self.n > 256:
+            return self.op.S_matvec(d_c)
+        return self.shared.S @ d_c
+
+    def absK_apply(self, d):
+        return self.op.absK_apply(np.abs(d))
+
+    # ------------------------------------------------- restriction / prolongation
+    def _interior_modal(self, X):
+        n = self.n
+        d_c = X[:2 * n]
+        Y = self.op.interior_displacement_modal(d_c, self._Y_F)
+        if self._E is not None:
+            Y += X[2 * n] * self._E
+        return Y
+
+    def prolong(self, Xc) -> np.ndarray:
+        """Full free displacement d of the condensed state Xc."""
+        n = self.n
+        Ui = self.op.interior_from_modal(self._interior_modal(Xc))
+        return np.concatenate([Xc[:n], Ui.ravel(), Xc[n:2 * n]])
+
+    def norm_bound(self, Xc) -> float:
+        """An upper bound of ‖d‖ for the full displacement of Xc."""
+        n = self.n
+        d_c = Xc[:2 * n]
+        b = self.op.interior_norm_bound(d_c) + self._yF_bound + abs(Xc[2 * n]) * self._e_bound
+        return float(np.sqrt(d_c @ d_c + b * b))
+
+    def _modal_norm_bound(self, Y):
+        if Y is None:
+            return 0.0
+        return float(np.sqrt(self.n * np.sum((self.op.s[:, None] * Y) ** 2)))
+
+    def solve(self, X0, F, u_prev) -> tuple[np.ndarray, NewtonReport]:
+        with single_blas_thread() if 2 * self.n <= SMALL_DENSE else _nothing():
+            return self._solve(X0, F, u_prev)
+
+    def _solve(self, X0, F, u_prev):
+        n, op, nf = self.n, self.op, self.nf
+        # Small systems: every step starts from a fresh base factorisation, so that a
+        # step's result depends on X0 alone, bit for bit (what --resume relies on).  Large
+        # ones keep the base across steps: a factorisation there costs more than a step's
+        # Woodbury updates, and a resumed run then agrees to rounding only.
+        if 2 * n <= RESET_EVERY_STEP_MAX:
+            self.linear.base = None
+        d0 = X0[:nf]
+        U0, w0 = op.split_free(d0)
+        UF, wF = op.split_free(F)
+        F_i = UF[1:]
+        self._Y_F = op.interior_solve_modal(F_i) if np.any(F_i) else None
+        Ft = np.concatenate([UF[0], wF])
+        if self._Y_F is not None:
+            Ft = Ft - op.Kci_modal(self._Y_F)
+        G_i = (op.K_apply(d0) - F)[n: n * (op.ny + 1)].reshape(op.ny, n)
+        eta = float(np.linalg.norm(G_i))
+        if eta > 0.0:
+            self._E = op.interior_solve_modal(G_i)
+            rho = op.Kci_modal(self._E)
+        else:
+            self._E, rho = None, np.zeros(2 * n)
+        self.eta = eta
+        self.linear.set_interior(rho, eta)
+        self.F_norm = float(np.linalg.norm(F))
+        self._yF_bound = self._modal_norm_bound(self._Y_F)
+        self._e_bound = self._modal_norm_bound(self._E)
+        Xc0 = np.concatenate([U0[0], w0, [1.0], X0[nf:]])
+        Fc = np.concatenate([Ft, [0.0]])
+        Xc, report = self.step_solver.solve(Xc0, Fc, u_prev)
+        if not report.converged:
+            return X0.copy(), report
+        return np.concatenate([self.prolong(Xc), Xc[2 * n + 1:]]), report
+
+
+@dataclass
+class FastShared:
+    """What runs sharing geometry, material and mesh can share: the operator and S."""
+
+    op: StripOperator
+    S: np.ndarray
+    schur_time_s: float = 0.0
+    key: tuple = field(default=())
+    _chol: np.ndarray | None = None
+
+    def cholesky(self) -> np.ndarray:
+        """The upper Cholesky factor of S (LAPACK layout), computed on first use."""
+        if self._chol is None:
+            ch, info = _potrf(self.S, lower=0, overwrite_a=0, clean=0)
+            if info != 0:
+                raise LinearSolverError(f"fast path: S is not positive definite (info={info})")
+            self._chol = ch
+        return self._chol
+
+    @staticmethod
+    def key_of(problem) -> tuple:
+        return (problem.geometry, problem.material, problem.mesh)
+
+    @classmethod
+    def build(cls, disc) -> "FastShared":
+        t0 = time.perf_counter()
+        grid, mat = disc.grid, disc.problem.material
+        small = 2 * disc.grid.nx <= SMALL_DENSE
+        with single_blas_thread() if small else _nothing():
+            op = StripOperator(grid.nx, grid.ny, grid.a, grid.b,
+                               disc.problem.geometry.half_thickness, mat.E1, mat.E6)
+            S = op.schur_dense()
+        return cls(op=op, S=S, schur_time_s=time.perf_counter() - t0,
+                   key=cls.key_of(disc.problem))

@@ -1,0 +1,388 @@
+"""Fast diagonalisation of the bar stiffness on its uniform grid (docs/solver.md, "Fast path").
+
+On the uniform nx × ny grid the clamped stiffness has exact Kronecker structure.  With
+x-nodes i = 1..nx (clamp at x = 0, natural end at x = L) and y-rows j = 0..ny,
+
+    K_uu = E1 Ax ⊗ My + E6 Mx ⊗ Ay,   K_uw = E6 (e_top − e_bot) ⊗ Bx,   K_ww = 2h E6 Ax,
+
+where Ax, Mx are the 1D linear-FE stiffness and mass in x, My, Ay those in y, and
+Bx[i, m] = ∫ φ_i φ_m' dx.  The pencil (Ax, Mx) has the generalised eigenvectors
+v_k(i) = s_k sin(θ_k i), θ_k = (2k − 1)π/(2nx), normalised so that Vᵀ Mx V = I and
+Vᵀ Ax V = diag(λ_k).  Products with V and Vᵀ are discrete sine transforms.
+
+The contact DOFs are the bottom fibre u(x_i, −h) and w(x_i), i = 1..nx; every other free
+DOF (u at rows j = 1..ny) is *interior*.  In the modal basis the interior block K_ii is
+block diagonal with one SPD tridiagonal ny × ny matrix T_k = E1 λ_k My' + E6 Ay' per
+mode, so eliminating the interior costs O(nx ny) and the Schur complement on the
+contact line
+
+    S = K_cc − K_ci K_ii⁻¹ K_ic          (2nx × 2nx, order [u_bottom, w])
+
+needs only three corner entries of T_k⁻¹ per mode.  This module gives S (dense), fast
+products with S, interior solves, and matrix-free products with K and |K|.  Nothing in
+it assembles the sparse K; ``tests/test_fastpath.py`` checks every operator against the
+assembled K of ``assembly.py``.
+
+Free-DOF layout (the one of ``Grid.free_dofs``): u at (i, j), i = 1..nx, j = 0..ny, in
+row-major (j, i) order, then w at i = 1..nx.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.fft as sfft
+
+#: Below this many x-nodes dense transform matrices beat FFT-based sine transforms.
+DENSE_TRANSFORM_MAX = 384
+
+
+def _tri_apply(x, diag, off, axis):
+    """y = T x for the symmetric tridiagonal T (diagonal ``diag``, constant off-diagonal
+    ``off``) acting along ``axis`` of x (0 or 1 of a 2D array, or a 1D array)."""
+    x = np.asarray(x)
+    if x.ndim == 1:
+        y = diag * x
+        y[1:] += off * x[:-1]
+        y[:-1] += off * x[1:]
+        return y
+    if axis == 0:
+        y = diag[:, None] * x
+        y[1:] += off * x[:-1]
+        y[:-1] += off * x[1:]
+    else:
+        y = x * diag[None, :]
+        y[:, 1:] += off * x[:, :-1]
+        y[:, :-1] += off * x[:, 1:]
+    return y
+
+
+class StripOperator:
+    """The clamped stiffness K of the uniform bar grid, in fast-diagonalised form.
+
+    nx, ny: mesh; a, b: element width and height (m); h: half thickness (m);
+    E1, E6: the elastic constants (N/m²).
+    """
+
+    def __init__(self, nx: int, ny: int, a: float, b: float, h: float, E1: float, E6: float):
+        self.nx, self.ny, self.a, self.b, self.h = nx, ny, a, b, h
+        self.E1, self.E6 = E1, E6
+        n = nx
+        # 1D matrices in x on nodes 1..nx: diagonal vectors, constant off-diagonals.
+        self.Ax_d = np.full(n, 2.0 / a)
+        self.Ax_d[-1] = 1.0 / a
+        self.Ax_o = -1.0 / a
+        self.Mx_d = np.full(n, 4.0 * a / 6.0)
+        self.Mx_d[-1] = 2.0 * a / 6.0
+        self.Mx_o = a / 6.0
+        # 1D matrices in y on rows 0..ny (natural at both ends).
+        m = ny + 1
+        self.My_d = np.full(m, 4.0 * b / 6.0)
+        self.My_d[[0, -1]] = 2.0 * b / 6.0
+        self.My_o = b / 6.0
+        self.Ay_d = np.full(m, 2.0 / b)
+        self.Ay_d[[0, -1]] = 1.0 / b
+        self.Ay_o = -1.0 / b
+        # Modes of the pencil (Ax, Mx): Mx v_k = m_k W v_k, Ax v_k = ax_k W v_k with the
+        # trapezoid weights W = diag(1, .., 1, 1/2), and Σᵢ Wᵢ sin²(θ_k i) = nx/2.
+        k = np.arange(1, n + 1)
+        self.theta = (2 * k - 1) * np.pi / (2 * n)
+        ct = np.cos(self.theta)
+        self.m_k = (a / 6.0) * (4.0 + 2.0 * ct)
+        ax_k = (2.0 - 2.0 * ct) / a
+        self.lam = ax_k / self.m_k
+        self.s = np.sqrt(2.0 / (n * self.m_k))
+        self.W = np.ones(n)
+        self.W[-1] = 0.5
+        self._alt = 0.5 * (-1.0) ** np.arange(n)
+        self._dense = n <= DENSE_TRANSFORM_MAX
+        if self._dense:
+            i = np.arange(1, n + 1)
+            self._Sig = np.sin(np.outer(i, self.theta))  # Σ[i, k]
+        # Interior blocks T_k (rows j = 1..ny): diagonal (nx, ny) and off-diagonal (nx,).
+        E1, E6 = self.E1, self.E6
+        lam = self.lam[:, None]
+        self.T_d = E1 * lam * self.My_d[None, 1:] + E6 * self.Ay_d[None, 1:]
+        self.T_o = E1 * self.lam * self.My_o + E6 * self.Ay_o
+        self._thomas_factor()
+        e1 = np.zeros((n, ny))
+        e1[:, 0] = 1.0
+        en = np.zeros((n, ny))
+        en[:, -1] = 1.0
+        self.Z1 = self._tri_solve_modal(e1)   # T_k⁻¹ e_1 (row j = 1)
+        self.Zn = self._tri_solve_modal(en)   # T_k⁻¹ e_ny (row j = ny, the top)
+        self.t11 = self.Z1[:, 0].copy()
+        self.t1n = self.Zn[:, 0].copy()
+        self.tnn = self.Zn[:, -1].copy()
+        # Coupling of the bottom u to the first interior row, per mode.
+        self.c1 = E1 * (b / 6.0) * self.lam - E6 / b
+        self.g_uu = E1 * (b / 3.0) * self.lam + E6 / b - self.c1**2 * self.t11
+        self.g_uw = E6 * self.c1 * self.t1n
+        self.g_ww = E6**2 * self.tnn
+        # Norms for the bound on ‖K_ii⁻¹ K_ic d_c‖ (docs/solver.md).
+        self._z11 = np.einsum("kj,kj->k", self.Z1, self.Z1)
+        self._z1n = np.einsum("kj,kj->k", self.Z1, self.Zn)
+        self._znn = np.einsum("kj,kj->k", self.Zn, self.Zn)
+        self._absK_norm = None
+
+    # ----------------------------------------------------------------- transforms
+    def sig(self, y):
+        """Σ y with Σ[i, k] = sin(θ_k i), along axis 0."""
+        if self._dense:
+            return self._Sig @ y
+        return 0.5 * sfft.dst(y, type=2, axis=0, workers=-1)
+
+    def sigT(self, f):
+        """Σᵀ f along axis 0."""
+        if self._dense:
+            return self._Sig.T @ f
+        out = 0.5 * sfft.dst(f, type=3, axis=0, workers=-1)
+        if f.ndim == 1:
+            out += self._alt * f[-1]
+        else:
+            out += self._alt[:, None] * f[-1][None, :]
+        return out
+
+    def V(self, y):
+        """Modal → nodal displacement: V y."""
+        s = self.s if y.ndim == 1 else self.s[:, None]
+        return self.sig(s * y)
+
+    def VT(self, f):
+        """Nodal force → modal: Vᵀ f."""
+        s = self.s if f.ndim == 1 else self.s[:, None]
+        return s * self.sigT(f)
+
+    def PT(self, u):
+        """(Mx V)ᵀ u = Vᵀ Mx u: modal coefficients of a nodal displacement u."""
+        mw = (self.m_k * self.s)
+        mw = mw if u.ndim == 1 else mw[:, None]
+        W = self.W if u.ndim == 1 else self.W[:, None]
+        return mw * self.sigT(W * u)
+
+    def P(self, y):
+        """(Mx V) y = W V diag(m) y: nodal force of modal coefficients y."""
+        mw = (self.m_k * self.s)
+        mw = mw if y.ndim == 1 else mw[:, None]
+        W = self.W if y.ndim == 1 else self.W[:, None]
+        return W * self.sig(mw * y)
+
+    def Bx(self, w):
+        """Bx w with Bx[i, m] = ∫ φ_i φ_m' dx (nodes 1..nx, w_0 = 0)."""
+        y = np.zeros_like(w)
+        y[:-1] += 0.5 * w[1:]
+        y[1:] -= 0.5 * w[:-1]
+        y[-1] += 0.5 * w[-1]
+        return y
+
+    def BxT(self, v):
+        """Bxᵀ v."""
+        y = np.zeros_like(v)
+        y[1:] += 0.5 * v[:-1]
+        y[:-1] -= 0.5 * v[1:]
+        y[-1] += 0.5 * v[-1]
+        return y
+
+    def Ax(self, v):
+        return _tri_apply(v, self.Ax_d, self.Ax_o, 0)
+
+    # ------------------------------------------------------ interior (tridiagonal)
+    def _thomas_factor(self):
+        n, m = self.T_d.shape
+        o = self.T_o
+        piv = np.empty((n, m))
+        piv[:, 0] = self.T_d[:, 0]
+        for j in range(1, m):
+            piv[:, j] = self.T_d[:, j] - o * o / piv[:, j - 1]
+        self._piv = piv
+
+    def _tri_solve_modal(self, R):
+        """Solve T_k y_k = R[k, :] for every mode k at once; R of shape (nx, ny)."""
+        piv, o = self._piv, self.T_o
+        n, m = R.shape
+        y = np.empty_like(R)
+        y[:, 0] = R[:, 0]
+        for j in range(1, m):
+            y[:, j] = R[:, j] - (o / piv[:, j - 1]) * y[:, j - 1]
+        y[:, -1] /= piv[:, -1]
+        for j in range(m - 2, -1, -1):
+            y[:, j] = (y[:, j] - o * y[:, j + 1]) / piv[:, j]
+        return y
+
+    def interior_solve_modal(self, G):
+        """Modal coefficients (nx, ny) of K_ii⁻¹ G for interior forces G of shape (ny, nx)
+        (rows j = 1..ny)."""
+        return self._tri_solve_modal(self.VT(G.T))
+
+    def interior_from_modal(self, Y):
+        """Nodal interior displacement (ny, nx) from modal coefficients (nx, ny)."""
+        return self.V(Y).T
+
+    def Kci_modal(self, Y):
+        """K_ci applied to the interior field with modal coefficients Y: the forces on
+        [u_bottom, w] (2nx,)."""
+        fu = self.P(self.c1 * Y[:, 0])
+        fw = self.E6 * self.BxT(self.V(Y[:, -1]))
+        return np.concatenate([fu, fw])
+
+    def contact_modal(self, d_c):
+        """(α, β): the interior RHS amplitudes of K_ic d_c per mode, on rows j = 1 (α) and
+        j = ny (β), so that K_ii⁻¹ K_ic d_c has modal coefficients α z1 + β zn."""
+        n = self.nx
+        u, w = d_c[:n], d_c[n:2 * n]
+        alpha = self.c1 * self.PT(u)
+        beta = self.E6 * self.VT(self.Bx(w))
+        return alpha, beta
+
+    def interior_displacement_modal(self, d_c, Y0=None):
+        """Modal coefficients of K_ii⁻¹(F_i − K_ic d_c) where Y0 are those of K_ii⁻¹ F_i."""
+        al, be = self.contact_modal(d_c)
+        Y = -(al[:, None] * self.Z1 + be[:, None] * self.Zn)
+        if Y0 is not None:
+            Y += Y0
+        return Y
+
+    def interior_norm_bound(self, d_c):
+        """An upper bound of ‖K_ii⁻¹ K_ic d_c‖₂ in O(nx log nx) (Σ is W-orthogonal)."""
+        al, be = self.contact_modal(d_c)
+        q = self.s**2 * (al * al * self._z11 + 2 * al * be * self._z1n + be * be * self._znn)
+        return float(np.sqrt(self.nx * max(q.sum(), 0.0)))
+
+    # ---------------------------------------------------------- Schur complement
+    def S_matvec(self, d_c):
+        """S d_c for d_c = [u_bottom, w] (2nx,), in O(nx log nx)."""
+        n, E6 = self.nx, self.E6
+        u, w = d_c[:n], d_c[n:2 * n]
+        uh = self.PT(u)
+        bw = self.VT(self.Bx(w))
+        fu = self.P(self.g_uu * uh - self.g_uw * bw) - E6 * self.Bx(w)
+        fw = (-E6 * self.BxT(u) + 2.0 * self.h * E6 * self.Ax(w)
+              - self.BxT(self.V(self.g_uw * uh + self.g_ww * bw)))
+        return np.concatenate([fu, fw])
+
+    def _sig_diag_sigT(self, gamma):
+        """Σ diag(γ) Σᵀ as a dense nx × nx matrix (symmetric), by sine transforms."""
+        if self._dense:
+            return (self._Sig * gamma) @ self._Sig.T
+        if getattr(self, "_SigT_rows", None) is None:
+            # Row i of the result is Σ applied to γ ⊙ Σ[i, :]; transforms along the
+            # contiguous axis are the fast ones.
+            self._SigT_rows = np.sin(np.outer(np.arange(1, self.nx + 1), self.theta))
+        return 0.5 * sfft.dst(self._SigT_rows * gamma[None, :], type=2, axis=1, workers=-1)
+
+    def schur_dense(self) -> np.ndarray:
+        """S as a dense (2nx, 2nx) array, order [u_bottom (nodes 1..nx), w (1..nx)]."""
+        n, E6 = self.nx, self.E6
+        W = self.W
+        s2 = self.s**2
+        m = self.m_k
+        S = np.empty((2 * n, 2 * n))
+        # S_uu = W Σ diag(s² m² g_uu) Σᵀ W
+        G = self._sig_diag_sigT(s2 * m * m * self.g_uu)
+        S[:n, :n] = W[:, None] * G * W[None, :]
+        # S_uw = −E6 Bx − W Σ diag(s² m g_uw) Σᵀ Bx
+        G = self._sig_diag_sigT(s2 * m * self.g_uw)
+        Suw = -E6 * self._Bx_dense() - W[:, None] * self._right_Bx(G)
+        S[:n, n:] = Suw
+        S[n:, :n] = Suw.T
+        # S_ww = 2h E6 Ax − Bxᵀ Σ diag(s² g_ww) Σᵀ Bx
+        G = self._sig_diag_sigT(s2 * self.g_ww)
+        BGB = self._right_Bx(self._right_Bx(G).T)   # (G Bx)ᵀ Bx = Bxᵀ G Bx (G symmetric)
+        Axd = np.diag(self.Ax_d) + np.diag(np.full(n - 1, self.Ax_o), 1) + np.diag(
+            np.full(n - 1, self.Ax_o), -1)
+        S[n:, n:] = 2.0 * self.h * E6 * Axd - BGB
+        self._SigT_rows = None
+        # Symmetrise the rounding.
+        S[n:, n:] = 0.5 * (S[n:, n:] + S[n:, n:].T)
+        S[:n, :n] = 0.5 * (S[:n, :n] + S[:n, :n].T)
+        return S
+
+    def _Bx_dense(self):
+        n = self.nx
+        B = np.zeros((n, n))
+        idx = np.arange(n - 1)
+        B[idx, idx + 1] = 0.5
+        B[idx + 1, idx] = -0.5
+        B[-1, -1] += 0.5
+        return B
+
+    def _right_Bx(self, G):
+        """G Bx for a dense G (columns combine as Bx's columns)."""
+        # (G Bx)[:, m] = Σ_i G[:, i] Bx[i, m]: Bx[m−1, m] = 1/2, Bx[m+1, m] = −1/2, Bx[n−1, n−1] += 1/2.
+        out = np.zeros_like(G)
+        out[:, 1:] += 0.5 * G[:, :-1]
+        out[:, :-1] -= 0.5 * G[:, 1:]
+        out[:, -1] += 0.5 * G[:, -1]
+        return out
+
+    # ------------------------------------------------------ matrix-free K and |K|
+    def split_free(self, d):
+        """A free-DOF vector → (U of shape (ny+1, nx), w of shape (nx,))."""
+        n, m = self.nx, self.ny + 1
+        return d[: n * m].reshape(m, n), d[n * m:]
+
+    def K_apply(self, d):
+        """K d for a free-DOF vector d."""
+        U, w = self.split_free(d)
+        E1, E6 = self.E1, self.E6
+        t = _tri_apply(U, self.Ax_d, self.Ax_o, 1)
+        Ku = E1 * _tri_apply(t, self.My_d, self.My_o, 0)
+        t = _tri_apply(U, self.Mx_d, self.Mx_o, 1)
+        Ku += E6 * _tri_apply(t, self.Ay_d, self.Ay_o, 0)
+        bw = E6 * self.Bx(w)
+        Ku[-1] += bw
+        Ku[0] -= bw
+        Kw = E6 * self.BxT(U[-1] - U[0]) + 2.0 * self.h * E6 * self.Ax(w)
+        return np.concatenate([Ku.ravel(), Kw])
+
+    def absK_apply(self, d):
+        """|K| d (entrywise absolute value of K) for a free-DOF vector d."""
+        U, w = self.split_free(d)
+        E1, E6 = self.E1, self.E6
+        n, m = self.nx, self.ny + 1
+
+        def bands(diag, off, size):
+            return {0: diag, 1: np.full(size, off), -1: np.full(size, off)}
+
+        Axb, Mxb = bands(self.Ax_d, self.Ax_o, n), bands(self.Mx_d, self.Mx_o, n)
+        Myb, Ayb = bands(self.My_d, self.My_o, m), bands(self.Ay_d, self.Ay_o, m)
+        out = np.zeros((m, n))
+        for dj in (-1, 0, 1):
+            for di in (-1, 0, 1):
+                coef = np.abs(E1 * np.outer(Myb[dj], Axb[di]) + E6 * np.outer(Ayb[dj], Mxb[di]))
+                # out[j, i] += coef[j, i] * U[j + dj, i + di]
+                js = slice(max(0, -dj), m - max(0, dj))
+                is_ = slice(max(0, -di), n - max(0, di))
+                js2 = slice(max(0, dj), m - max(0, -dj))
+                is2 = slice(max(0, di), n - max(0, -di))
+                out[js, is_] += coef[js, is_] * U[js2, is2]
+        aw = E6 * self._absBx(w)
+        out[-1] += aw
+        out[0] += aw
+        Kw = E6 * self._absBxT(U[-1] + U[0]) + 2.0 * self.h * E6 * _tri_apply(
+            w, np.abs(self.Ax_d), abs(self.Ax_o), 0)
+        return np.concatenate([out.ravel(), Kw])
+
+    def _absBx(self, w):
+        y = np.zeros_like(w)
+        y[:-1] += 0.5 * w[1:]
+        y[1:] += 0.5 * w[:-1]
+        y[-1] += 0.5 * w[-1]
+        return y
+
+    def _absBxT(self, v):
+        y = np.zeros_like(v)
+        y[1:] += 0.5 * v[:-1]
+        y[:-1] += 0.5 * v[1:]
+        y[-1] += 0.5 * v[-1]
+        return y
+
+    def absK_norm(self) -> float:
+        """An upper bound of ‖|K|‖₂: the largest row sum of |K| (|K| is symmetric)."""
+        if self._absK_norm is None:
+            n = self.nx * (self.ny + 2)
+            self._absK_norm = float(self.absK_apply(np.ones(n)).max())
+        return self._absK_norm
+
+    def diagonal_bottom_u(self) -> np.ndarray:
+        """K's diagonal at the bottom-fibre u DOFs, nodes 1..nx."""
+        return self.E1 * self.Ax_d * self.My_d[0] + self.E6 * self.Mx_d * self.Ay_d[0]

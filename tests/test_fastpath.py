@@ -1,0 +1,247 @@
+"""The fast path (issue 4, docs/solver.md "Fast path"): the matrix-free operators agree
+with the assembled K, the condensed Newton matrix solves what it claims, and whole runs
+agree with the plain full Newton to 1e-9 relative.  No timing assertions here: the
+measurements live in benchmarks/bench.py.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import barcontact as bc
+import barcontact.fastdiag as fd
+from barcontact.condensed import CondensedNewtonMatrix, FastShared, NodeJacobian
+from barcontact.fastdiag import StripOperator
+from barcontact.problem import (Contact, Friction, Geometry, Load, Material, Mesh, Obstacle,
+                                Problem, SolverOptions, TimeGrid)
+from barcontact.stepping import Discretization
+
+PLANAR = Obstacle(kind="planar", level=-0.1)
+CIRCULAR = Obstacle(kind="circular", center=(0.5, -1.0), radius=0.9)
+
+
+def _operator(nx, ny, dense, monkeypatch, geometry=Geometry(), material=Material()):
+    monkeypatch.setattr(fd, "DENSE_TRANSFORM_MAX", 10**9 if dense else 0)
+    p = Problem(mesh=Mesh(nx, ny), geometry=geometry, material=material)
+    disc = Discretization(p)
+    g = disc.grid
+    op = StripOperator(nx, ny, g.a, g.b, geometry.half_thickness, material.E1, material.E6)
+    return disc, op
+
+
+@pytest.mark.parametrize("nx,ny", [(8, 1), (9, 3), (24, 5)])
+@pytest.mark.parametrize("dense", [True, False])
+def test_operators_match_assembled_K(nx, ny, dense, monkeypatch):
+    disc, op = _operator(nx, ny, dense, monkeypatch, Geometry(2.0, 0.1), Material(2e3, 0.25))
+    K = disc.K.toarray()
+    rng = np.random.default_rng(nx + ny)
+    x = rng.standard_normal(K.shape[0])
+    Kx = K @ x
+    assert np.abs(op.K_apply(x) - Kx).max() <= 1e-13 * np.abs(Kx).max()
+    ax = np.abs(K) @ np.abs(x)
+    assert np.abs(op.absK_apply(np.abs(x)) - ax).max() <= 1e-13 * ax.max()
+    assert op.absK_norm() >= np.linalg.norm(np.abs(K), 2) * (1 - 1e-12)
+    np.testing.assert_allclose(op.diagonal_bottom_u(), np.diag(K)[disc.line.uf], rtol=1e-14)
+    # Discretization's r uses the same diagonal as the assembled K.
+    c, r = disc.line.c, disc.line.r
+    kappa = disc.problem.solver.augmentation
+    np.testing.assert_allclose(r * c / kappa, np.diag(K)[disc.line.uf], rtol=1e-14)
+    # Schur complement on [u_bottom, w].
+    cc = np.concatenate([disc.line.uf, disc.line.wf])
+    ii = np.setdiff1d(np.arange(K.shape[0]), cc)
+    Kii_inv_Kic = np.linalg.solve(K[np.ix_(ii, ii)], K[np.ix_(ii, cc)])
+    S = K[np.ix_(cc, cc)] - K[np.ix_(cc, ii)] @ Kii_inv_Kic
+    Sd = op.schur_dense()
+    assert np.abs(Sd - S).max() <= 1e-12 * np.abs(S).max()
+    dc = rng.standard_normal(2 * nx)
+    assert np.abs(op.S_matvec(dc) - S @ dc).max() <= 1e-12 * np.abs(S @ dc).max()
+    # Interior solve and recovery, with an interior load.
+    Fi = rng.standard_normal(ii.size)
+    ref = np.linalg.solve(K[np.ix_(ii, ii)], Fi - K[np.ix_(ii, cc)] @ dc)
+    Y0 = op.interior_solve_modal(Fi.reshape(ny, nx))
+    got = op.interior_from_modal(op.interior_displacement_modal(dc, Y0)).ravel()
+    assert np.abs(got - ref).max() <= 1e-12 * np.abs(ref).max()
+    e = np.linalg.solve(K[np.ix_(ii, ii)], Fi)
+    ref = K[np.ix_(cc, ii)] @ e
+    assert np.abs(op.Kci_modal(Y0) - ref).max() <= 1e-12 * np.abs(ref).max()
+    # The bound used for the rounding floor is a bound.
+    assert op.interior_norm_bound(dc) >= np.linalg.norm(Kii_inv_Kic @ dc) * (1 - 1e-12)
+
+
+def _random_branch(n, c, r, rng, stick_frac=0.4, contact_frac=0.7, lam=100.0, mu=0.4):
+    contact = rng.random(n) < contact_frac
+    stick = contact & (rng.random(n) < stick_frac)
+    slip = contact & ~stick
+    s = np.where(rng.random(n) < 0.5, 1.0, -1.0)
+    h = np.where(contact, c * lam, 0.0)
+    a = np.where(stick, c * r, 0.0)
+    bb = np.where(slip, c * mu * s * lam, 0.0)   # −c μ s dp/dw with dp/dw = −λ
+    g = np.where(stick, 0.0, c)
+    return NodeJacobian(h=h, a=a, bb=bb, g=g)
+
+
+def _dense_J(lin, jac):
+    m = 3 * lin.n + 1
+    return np.column_stack([lin.apply(jac, e) for e in np.eye(m)])
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_condensed_matrix_base_and_woodbury(seed):
+    p = Problem(mesh=Mesh(20, 3))
+    disc = Discretization(p)
+    shared = FastShared.build(disc)
+    ln = disc.line
+    n = ln.c.size
+    rng = np.random.default_rng(seed)
+    lin = CondensedNewtonMatrix(shared.S, shared.op, ln.c, shared=shared, max_rank=12)
+    lin.set_interior(rng.standard_normal(2 * n) * 1e-3, 0.7)
+    jac0 = _random_branch(n, ln.c, ln.r, rng)
+    b = rng.standard_normal(3 * n + 1)
+    x = lin.solve(jac0, b)
+    assert lin.stats.factorizations == 1
+    np.testing.assert_allclose(x, np.linalg.solve(_dense_J(lin, jac0), b), rtol=0, atol=1e-10 * np.abs(x).max())
+    # A few nodes change branch: Woodbury, no new factorisation.
+    jac1 = _random_branch(n, ln.c, ln.r, rng)
+    for name in ("h", "a", "bb", "g"):
+        v = getattr(jac1, name)
+        v[4:] = getattr(jac0, name)[4:]
+    x = lin.solve(jac1, b)
+    assert lin.stats.factorizations == 1 and lin.stats.woodbury_solves >= 1
+    xr = np.linalg.solve(_dense_J(lin, jac1), b)
+    assert np.abs(x - xr).max() <= 1e-10 * np.abs(xr).max()
+    # Many change: refactorisation.
+    jac2 = _random_branch(n, ln.c, ln.r, rng, stick_frac=0.8)
+    x = lin.solve(jac2, b)
+    assert lin.stats.factorizations == 2
+    xr = np.linalg.solve(_dense_J(lin, jac2), b)
+    assert np.abs(x - xr).max() <= 1e-10 * np.abs(xr).max()
+    # All separated: the shared Cholesky factor of S.
+    jac3 = NodeJacobian(h=np.zeros(n), a=np.zeros(n), bb=np.zeros(n), g=ln.c.copy())
+    lin.max_rank = 0
+    x = lin.solve(jac3, b)
+    xr = np.linalg.solve(_dense_J(lin, jac3), b)
+    assert np.abs(x - xr).max() <= 1e-10 * np.abs(xr).max()
+
+
+def _agree(fast, plain, rtol=1e-9):
+    assert fast.converged and plain.converged
+    for name in ("u", "w", "traction", "pressure", "penetration"):
+        a, b = getattr(fast, name), getattr(plain, name)
+        scale = max(np.abs(b).max(), 1e-300)
+        assert np.abs(a - b).max() <= rtol * scale, name
+    np.testing.assert_array_equal(fast.status, plain.status)
+    assert fast.bisections == plain.bisections
+
+
+CASES = [
+    (PLANAR, "distributed", 100.0, 0.4, 32, 4),
+    (PLANAR, "distributed", 100.0, 0.0, 32, 4),
+    (PLANAR, "nodal", 1e3, 0.4, 24, 3),
+    (CIRCULAR, "distributed", 100.0, 0.4, 32, 4),
+    (CIRCULAR, "nodal", 1e4, 0.4, 32, 4),
+    (CIRCULAR, "nodal", 100.0, 0.0, 16, 2),
+]
+
+
+@pytest.mark.parametrize("obstacle,law,lam,mu,nx,ny", CASES)
+def test_fast_path_agrees_with_plain_newton(obstacle, law, lam, mu, nx, ny):
+    prob = Problem(mesh=Mesh(nx, ny), obstacle=obstacle, contact=Contact(lam, law),
+                   friction=Friction(mu))
+    fast = bc.solve(prob)
+    plain = bc.solve(prob.with_values(**{"solver.linear": "plain"}))
+    _agree(fast, plain)
+
+
+LOADED = Problem(mesh=Mesh(24, 4), load=Load(vertical=-20.0, horizontal=3.0,
+                                             body_x=lambda x, y: 5.0 * x + 0 * y,
+                                             body_y=lambda x, y: -2.0 + 0 * x * y),
+                 time=TimeGrid(1.0, 6))
+
+
+def test_fast_path_with_horizontal_load_and_body_force():
+    """Interior loads (q on the top u, a volume force) exercise the condensed load and
+    the interior-residual unknown β."""
+    fast = bc.solve(LOADED)
+    plain = bc.solve(LOADED.with_values(**{"solver.linear": "plain"}))
+    _agree(fast, plain)
+
+
+@pytest.mark.parametrize("prob", [LOADED, Problem(mesh=Mesh(48, 6))])
+def test_step_reports_match_the_plain_newton_from_the_same_state(prob):
+    """From one starting state the condensed Newton takes the plain Newton's iterates:
+    same iteration count, strategy, active-set changes and residual history (the last,
+    rounding-level residual aside).  Over a whole run the states differ by rounding, and
+    at the start of a step |ξ| = μp holds to rounding at every slipping node, so the
+    first branch there, and with it an iteration count, may differ (docs/solver.md)."""
+    from barcontact.condensed import FastPath
+    from barcontact.linalg import make_solver
+    from barcontact.newton import StepSolver
+
+    disc = Discretization(prob)
+    full = StepSolver(disc.K, disc.line, make_solver("plain"), prob.solver.tolerance,
+                      prob.solver.max_iterations)
+    fast = FastPath(disc, prob.solver)
+    X = np.zeros(disc.n_free + disc.line.uf.size)
+    for t in prob.time.times[:4]:
+        F, u_prev = disc.load(t), X[disc.line.uf]
+        Xa, ra = full.solve(X, F, u_prev)
+        Xb, rb = fast.solve(X, F, u_prev)
+        assert ra.converged and rb.converged
+        assert (ra.iterations, ra.strategy, ra.active_set_changes) == (
+            rb.iterations, rb.strategy, rb.active_set_changes)
+        np.testing.assert_allclose(rb.residuals[:-1], ra.residuals[:-1], rtol=1e-6)
+        assert np.abs(Xa - Xb).max() <= 1e-9 * np.abs(Xa).max()
+        X = Xa
+
+
+def test_paper_mesh_agrees_with_plain_newton():
+    prob = bc.load_config("examples/paper-planar-friction.toml")
+    fast = bc.solve(prob)
+    plain = bc.solve(prob.with_values(**{"solver.linear": "plain"}))
+    _agree(fast, plain)
+    assert fast.strategies[0] == plain.strategies[0]
+
+
+@pytest.mark.parametrize("max_iterations,converges", [(3, True), (1, False)])
+def test_bisection_is_reported_like_the_plain_newton(max_iterations, converges):
+    """Too few iterations per attempt force step halving (and with 1, failure); both
+    paths bisect and fail alike."""
+    prob = Problem(mesh=Mesh(16, 2), contact=Contact(1e3, "nodal"), time=TimeGrid(1.1, 3),
+                   solver=SolverOptions(max_iterations=max_iterations, bisection_depth=5))
+    fast = bc.solve(prob)
+    plain = bc.solve(prob.with_values(**{"solver.linear": "plain"}))
+    assert plain.bisections, "the case no longer bisects; adjust max_iterations"
+    assert fast.converged == plain.converged == converges
+    assert fast.bisections == plain.bisections
+    assert fast.strategies == plain.strategies
+    if converges:
+        _agree(fast, plain)
+
+
+def test_solve_many_equals_separate_solves():
+    base = Problem(mesh=Mesh(24, 3))
+    overrides = [{"contact.stiffness": lam, "friction.coefficient": mu}
+                 for lam in (50.0, 200.0) for mu in (0.0, 0.3)] + [{}]
+    many = bc.solve_many(base, overrides)
+    assert len(many) == len(overrides)
+    for ov, r in zip(overrides, many):
+        single = bc.solve(base.with_values(**ov) if ov else base)
+        assert r.problem == single.problem
+        for name in ("u", "w", "traction", "pressure"):
+            a, b = getattr(r, name), getattr(single, name)
+            assert np.abs(a - b).max() <= 1e-12 * max(np.abs(b).max(), 1e-300), name
+        assert r.newton_iterations == single.newton_iterations
+
+
+def test_solve_many_mixes_meshes_and_back_ends():
+    base = Problem(mesh=Mesh(12, 2))
+    rs = bc.solve_many(base, [{"mesh.nx": 16}, {"solver.linear": "plain"}, {}])
+    assert [r.problem.mesh.nx for r in rs] == [16, 12, 12]
+    _agree(rs[2], rs[1])
+
+
+def test_plain_is_an_accepted_config_value():
+    from barcontact.config import parse_config
+    p = parse_config({"solver": {"linear": "plain"}})
+    assert p.solver.linear == "plain"
