@@ -10,59 +10,70 @@ from .mesh import Grid
 from .problem import Problem
 
 
-def stiffness(grid: Grid, E1: float, E6: float) -> sp.csr_matrix:
-    """Global K (N/m per unit depth) over all DOFs, clamp not yet removed.
+def scatter(Ke: np.ndarray, dofs: np.ndarray, n_dofs: int) -> sp.csr_matrix:
+    """Scatter one element matrix Ke (m × m) to every element of ``dofs`` (n_el × m).
 
-    Every element is the same a × b rectangle, so one K^e is scattered to all of them
-    at once; duplicate (row, col) pairs are summed by the COO → CSR conversion.
+    Every element is the same a × b rectangle, so one K^e serves them all at once;
+    duplicate (row, col) pairs are summed when the triplets become CSR.
     """
-    Ke = element_stiffness(grid.a, grid.b, E1, E6)
-    dofs = grid.element_dofs
-    rows = np.repeat(dofs, 6, axis=1).ravel()
-    cols = np.tile(dofs, (1, 6)).ravel()
+    m = Ke.shape[0]
+    # 32-bit indices whenever they fit: the m² entries per element make the triplet
+    # arrays the dominant cost (10^6 elements: 36e6 triplets), and halving their size
+    # roughly halves the time (docs/verification.md).
+    itype = np.int32 if n_dofs < np.iinfo(np.int32).max else np.int64
+    dofs = dofs.astype(itype, copy=False)
+    rows = np.repeat(dofs, m, axis=1).ravel()
+    cols = np.tile(dofs, (1, m)).ravel()
     vals = np.tile(Ke.ravel(), dofs.shape[0])
-    K = sp.coo_matrix((vals, (rows, cols)), shape=(grid.n_dofs, grid.n_dofs)).tocsr()
+    K = sp.csr_matrix((vals, (rows, cols)), shape=(n_dofs, n_dofs))
     K.sum_duplicates()
     return K
 
 
+def stiffness(grid: Grid, E1: float, E6: float) -> sp.csr_matrix:
+    """Global bar K (N/m per unit depth) over all DOFs, clamp not yet removed."""
+    return scatter(element_stiffness(grid.a, grid.b, E1, E6), grid.element_dofs, grid.n_dofs)
+
+
 _GAUSS3 = np.polynomial.legendre.leggauss(3)
+
+
+def quadrature_points(grid: Grid):
+    """3 × 3 Gauss points of every element: (xq, yq) of shape (n_el, 9) (m), weights
+    wq (9,) (m²), and the shape functions N (9, 4) and M (9, 2) there."""
+    g, wg = _GAUSS3
+    xi, eta = np.meshgrid(g, g, indexing="ij")
+    wq = np.outer(wg, wg).ravel() * grid.a * grid.b / 4.0
+    xi, eta = xi.ravel(), eta.ravel()
+    i, j = np.meshgrid(np.arange(grid.nx), np.arange(grid.ny), indexing="xy")
+    xq = grid.x[i.ravel()][:, None] + 0.5 * grid.a * (1.0 + xi[None, :])
+    yq = grid.y[j.ravel()][:, None] + 0.5 * grid.b * (1.0 + eta[None, :])
+    return xq, yq, wq, shape_N(xi, eta), shape_M(xi)
 
 
 def body_load(grid: Grid, body_x, body_y) -> np.ndarray:
     """Consistent nodal loads (N per unit depth) of volume forces b_x(x, y) on u and
     b_y(x, y) on w (N/m³), by 3 × 3 Gauss quadrature in every element."""
     F = np.zeros(grid.n_dofs)
-    g, wg = _GAUSS3
-    xi, eta = np.meshgrid(g, g, indexing="ij")
-    wq = np.outer(wg, wg).ravel() * grid.a * grid.b / 4.0
-    xi, eta = xi.ravel(), eta.ravel()
-    N = shape_N(xi, eta)  # (nq, 4)
-    M = shape_M(xi)  # (nq, 2)
-    i, j = np.meshgrid(np.arange(grid.nx), np.arange(grid.ny), indexing="xy")
-    x0 = grid.x[i.ravel()][:, None]
-    y0 = grid.y[j.ravel()][:, None]
-    xq = x0 + 0.5 * grid.a * (1.0 + xi[None, :])
-    yq = y0 + 0.5 * grid.b * (1.0 + eta[None, :])
+    xq, yq, wq, N, M = quadrature_points(grid)
     dofs = grid.element_dofs
     if body_x is not None:
-        fe = (body_x(xq, yq) * wq) @ N  # (n_el, 4)
-        np.add.at(F, dofs[:, :4], fe)
+        np.add.at(F, dofs[:, :4], (body_x(xq, yq) * wq) @ N)
     if body_y is not None:
-        fe = (body_y(xq, yq) * wq) @ M
-        np.add.at(F, dofs[:, 4:], fe)
+        np.add.at(F, dofs[:, 4:], (body_y(xq, yq) * wq) @ M)
     return F
 
 
-def nominal_load(problem: Problem, grid: Grid) -> np.ndarray:
+def nominal_load(problem: Problem, grid: Grid, volume_load=body_load) -> np.ndarray:
     """The load vector at history factor 1 (N per unit depth), all DOFs.
 
-    Uniform top tractions give trapezoidal (= consistent) nodal loads: f on w, q on the
-    top u nodes (paper's (f(t), v)_X).
+    Uniform top tractions give trapezoidal (= consistent) nodal loads: f on the vertical
+    DOFs of the top (w for the bar, v(x, h) in plane strain), q on the top u nodes
+    (paper's (f(t), v)_X).  ``volume_load`` assembles the model's body forces.
     """
     F = np.zeros(grid.n_dofs)
-    F[grid.w_dofs] += grid.line_weights * problem.load.vertical
+    F[grid.top_vertical_dofs] += grid.line_weights * problem.load.vertical
     F[grid.top_u_dofs] += grid.line_weights * problem.load.horizontal
     if problem.load.body_x is not None or problem.load.body_y is not None:
-        F += body_load(grid, problem.load.body_x, problem.load.body_y)
+        F += volume_load(grid, problem.load.body_x, problem.load.body_y)
     return F

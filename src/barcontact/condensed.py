@@ -33,7 +33,7 @@ from ._blas import single_blas_thread
 from .contact import friction_projection, normal_pressure
 from .fastdiag import StripOperator
 from .linalg import LinearSolverError
-from .newton import EPS, ContactLine, NewtonReport, StepSolver
+from .newton import EPS, ROUNDING, ContactLine, NewtonReport, StepSolver
 
 
 #: Dense systems up to this size run with one BLAS thread (docs/solver.md): measured on
@@ -380,11 +380,11 @@ class CondensedStepSolver(StepSolver):
         # The full Newton's floor is 64 ε (‖|K||d|‖ + penalty + ‖F‖).  ‖|K||d|‖ needs the
         # interior; an O(nx log nx) upper bound decides whether it can matter.
         res = last[2] if hit else None
-        hi = 64.0 * EPS * (self.fast.absK_norm * self.fast.norm_bound(X) + pen + Fn)
+        hi = ROUNDING * EPS * (self.fast.absK_norm * self.fast.norm_bound(X) + pen + Fn)
         if res is not None and res > hi * 1.001:
             return scale, hi
         magnitude = np.linalg.norm(self.fast.absK_apply(self.fast.prolong(X))) + pen
-        return scale, 64.0 * EPS * (magnitude + Fn)
+        return scale, ROUNDING * EPS * (magnitude + Fn)
 
 
 class FastPath:

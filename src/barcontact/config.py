@@ -14,9 +14,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
-from .problem import (CONTACT_LAWS, LINEAR_SOLVERS, OBSTACLE_KINDS, Contact, Friction,
-                      Geometry, Load, Material, Mesh, Obstacle, Problem, SolverOptions,
-                      TimeGrid)
+from .problem import (CONTACT_LAWS, LINEAR_SOLVERS, MODEL_KINDS, OBSTACLE_KINDS, Contact,
+                      Friction, Geometry, Load, Material, Mesh, Model, Obstacle, Problem,
+                      SolverOptions, TimeGrid)
 
 
 class ConfigError(ValueError):
@@ -34,14 +34,31 @@ class Field:
     accepted: str
 
 
+def _show(value: Any, limit: int = 60) -> str:
+    """repr(value) on one line, shortened to about ``limit`` characters."""
+    text = " ".join(repr(value).split())
+    return text if len(text) <= limit else text[: limit - 4] + " ..."
+
+
 def _fail(key: str, accepted: str, value: Any) -> None:
-    raise ConfigError(f"{key}: expected {accepted}, got {value!r}")
+    raise ConfigError(f"{key}: expected {accepted}, got {_show(value)}")
+
+
+def _finite_float(v) -> float | None:
+    """v as a finite float, or None if it is not a finite real number (bools excluded)."""
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        return None
+    try:
+        f = float(v)
+    except OverflowError:  # an integer too large for a double
+        return None
+    return f if math.isfinite(f) else None
 
 
 def _number(lo=None, hi=None, lo_open=True, hi_open=True) -> Field:
     parts = []
     if lo is not None and hi is not None:
-        parts.append(f"{'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}")
+        parts.append(f"in {'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}")
     elif lo is not None:
         parts.append(f"{'>' if lo_open else '>='} {lo:g}")
     elif hi is not None:
@@ -49,9 +66,10 @@ def _number(lo=None, hi=None, lo_open=True, hi_open=True) -> Field:
     accepted = "a finite number" + (f" {parts[0]}" if parts else "")
 
     def check(key, v):
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        f = _finite_float(v)
+        if f is None:
             _fail(key, accepted, v)
-        v = float(v)
+        v = f
         if lo is not None and (v < lo or (lo_open and v == lo)):
             _fail(key, accepted, v)
         if hi is not None and (v > hi or (hi_open and v == hi)):
@@ -61,11 +79,11 @@ def _number(lo=None, hi=None, lo_open=True, hi_open=True) -> Field:
     return Field(check, accepted)
 
 
-def _integer(lo: int) -> Field:
-    accepted = f"an integer >= {lo}"
+def _integer(lo: int, hi: int | None = None) -> Field:
+    accepted = f"an integer >= {lo}" + ("" if hi is None else f" and <= {hi}")
 
     def check(key, v):
-        if isinstance(v, bool) or not isinstance(v, int) or v < lo:
+        if isinstance(v, bool) or not isinstance(v, int) or v < lo or (hi is not None and v > hi):
             _fail(key, accepted, v)
         return int(v)
 
@@ -76,7 +94,7 @@ def _choice(options) -> Field:
     accepted = "one of " + ", ".join(f'"{o}"' for o in options)
 
     def check(key, v):
-        if v not in options:
+        if not isinstance(v, str) or v not in options:
             _fail(key, accepted, v)
         return v
 
@@ -112,9 +130,9 @@ def _history() -> Field:
     num = _number()
 
     def check(key, v):
-        if v in ("ramp", "constant"):
+        if isinstance(v, str) and v in ("ramp", "constant"):
             return v
-        if not isinstance(v, (list, tuple)) or len(v) < 1 or isinstance(v, str):
+        if not isinstance(v, (list, tuple)) or len(v) < 1:
             _fail(key, accepted, v)
         pts = []
         for k, pair in enumerate(v):
@@ -123,7 +141,7 @@ def _history() -> Field:
             pts.append(tuple(num.check(f"{key}[{k}]", c) for c in pair))
         ts = [p[0] for p in pts]
         if any(b <= a for a, b in zip(ts, ts[1:])):
-            _fail(key, accepted + " (t is not increasing)", v)
+            _fail(key, accepted + " (t is not strictly increasing)", v)
         return tuple(pts)
 
     return Field(check, accepted)
@@ -131,10 +149,13 @@ def _history() -> Field:
 
 #: section → key → (Field, default); a default of REQUIRED must be given by the user.
 REQUIRED = object()
+#: Upper bounds that keep a typo (nx = 1280000) from exhausting memory instead of failing.
+MAX_CELLS = 10**6       # nx·ny, and nx and ny each
+MAX_STEPS = 10**6
 SCHEMA: dict[str, dict[str, tuple[Field, Any]]] = {
     "geometry": {"length": (_number(lo=0), 1.0), "half_thickness": (_number(lo=0), 0.05)},
     "material": {"young": (_number(lo=0), 1000.0), "poisson": (_number(-1.0, 0.5), 0.3)},
-    "mesh": {"nx": (_integer(1), 128), "ny": (_integer(1), 24)},
+    "mesh": {"nx": (_integer(1, MAX_CELLS), 128), "ny": (_integer(1, MAX_CELLS), 24)},
     "load": {
         "vertical": (_number(), -20.0),
         "horizontal": (_number(), 0.0),
@@ -153,69 +174,108 @@ SCHEMA: dict[str, dict[str, tuple[Field, Any]]] = {
         "law": (_choice(CONTACT_LAWS), "distributed"),
     },
     "friction": {"coefficient": (_number(lo=0, lo_open=False), 0.4)},
-    "time": {"final": (_number(lo=0), 1.1), "steps": (_integer(1), 11)},
+    "time": {"final": (_number(lo=0), 1.1), "steps": (_integer(1, MAX_STEPS), 11)},
     "solver": {
         "linear": (_choice(LINEAR_SOLVERS), "direct"),
         "tolerance": (_number(0.0, 1.0), 1e-10),
-        "max_iterations": (_integer(1), 60),
-        "augmentation": (_number(lo=0), 1.0),
+        "max_iterations": (_integer(1), 200),
+        "augmentation": (_number(lo=0), 0.1),
         "bisection_depth": (_integer(0), 6),
     },
+    "model": {"kind": (_choice(MODEL_KINDS), "bar")},
 }
 #: Which obstacle keys each kind uses.
 OBSTACLE_KEYS = {"planar": ("level",), "circular": ("center", "radius"), "table": ("x", "y")}
 
 
 def _suggest(name: str, options) -> str:
-    near = difflib.get_close_matches(name, list(options), n=1, cutoff=0.5)
+    near = difflib.get_close_matches(str(name), [str(o) for o in options], n=1, cutoff=0.5)
     return f"; did you mean {near[0]!r}?" if near else ""
+
+
+def _suggest_key(sec: str | None, key: str) -> str:
+    """The nearest valid key: in section ``sec`` first, then ``section.key`` elsewhere
+    (a key put in the wrong table, or at the top level)."""
+    if sec is not None:
+        near = _suggest(key, SCHEMA[sec])
+        if near:
+            return near
+    dotted = [f"{s}.{k}" for s, fields in SCHEMA.items() for k in fields if s != sec]
+    exact = [d for d in dotted if d.split(".", 1)[1] == key]
+    if exact:
+        return f"; did you mean {exact[0]!r}?"
+    near = difflib.get_close_matches(str(key), [d.split(".", 1)[1] for d in dotted], n=1,
+                                     cutoff=0.75)
+    if near:
+        return f"; did you mean {[d for d in dotted if d.endswith('.' + near[0])][0]!r}?"
+    return ""
+
+
+def _name(key) -> str:
+    """A key as it can be printed on one line."""
+    text = str(key)
+    return text if text.isprintable() and text.strip() == text and text else repr(text)
 
 
 def _section(data: dict, name: str) -> dict:
     raw = data.get(name, {})
     if not isinstance(raw, dict):
-        raise ConfigError(f"{name}: expected a table [{name}], got {raw!r}")
+        raise ConfigError(f"{name}: expected a table [{name}], got {_show(raw)}")
     return raw
 
 
 def parse_config(data: dict) -> Problem:
     """Validate a TOML-like dict and build the Problem.  Raises ConfigError."""
     if not isinstance(data, dict):
-        raise ConfigError(f"config: expected a table, got {data!r}")
+        raise ConfigError(f"config: expected a table, got {_show(data)}")
     for name in data:
         if name not in SCHEMA:
+            hint = _suggest(name, SCHEMA) or _suggest_key(None, name)
             raise ConfigError(
-                f"{name}: unknown section; accepted: {', '.join(SCHEMA)}{_suggest(name, SCHEMA)}")
+                f"{_name(name)}: unknown section; accepted: {', '.join(SCHEMA)}{hint}")
     values: dict[str, dict[str, Any]] = {}
     for sec, fields in SCHEMA.items():
         raw = _section(data, sec)
         for key in raw:
             if key not in fields:
                 raise ConfigError(
-                    f"{sec}.{key}: unknown key; accepted: {', '.join(fields)}"
-                    f"{_suggest(key, fields)}")
+                    f"{sec}.{_name(key)}: unknown key; accepted: {', '.join(fields)}"
+                    f"{_suggest_key(sec, key)}")
         allowed = set(fields)
         if sec == "obstacle":
             kind = fields["kind"][0].check("obstacle.kind", raw.get("kind", "planar"))
             allowed = {"kind", *OBSTACLE_KEYS[kind]}
             for key in raw:
                 if key not in allowed:
+                    owner = [k for k, keys in OBSTACLE_KEYS.items() if key in keys]
+                    hint = f"; did you mean kind = \"{owner[0]}\"?" if owner else ""
                     raise ConfigError(
                         f"obstacle.{key}: not used by kind = \"{kind}\"; accepted: "
-                        f"{', '.join(sorted(allowed))}")
+                        f"{', '.join(sorted(allowed))}{hint}")
         vals = {}
+        if sec == "obstacle":
+            vals["kind"] = kind
         for key, (fld, default) in fields.items():
             if key not in allowed:
                 continue
             if key in raw:
                 vals[key] = fld.check(f"{sec}.{key}", raw[key])
             elif default is REQUIRED:
-                raise ConfigError(f"{sec}.{key}: missing; required with this kind, "
-                                  f"expected {fld.accepted}")
+                kind = vals.get("kind", raw.get("kind"))
+                raise ConfigError(f"{sec}.{key}: missing; required with kind = \"{kind}\", "
+                                  f"expected {fld.accepted}"
+                                  f"{_suggest(key, [k for k in raw if k != key])}")
             else:
                 vals[key] = default
         values[sec] = vals
 
+    if values["contact"]["law"] == "signorini" and "stiffness" in _section(data, "contact"):
+        raise ConfigError('contact.stiffness: not used by law = "signorini" (a rigid '
+                          'foundation); remove it, or choose law = "distributed" or "nodal"')
+    mesh = values["mesh"]
+    if mesh["nx"] * mesh["ny"] > MAX_CELLS:
+        raise ConfigError(f"mesh: expected nx * ny <= {MAX_CELLS} cells, got "
+                          f"{mesh['nx']} * {mesh['ny']} = {mesh['nx'] * mesh['ny']}")
     geo = Geometry(**values["geometry"])
     obst = values["obstacle"]
     if obst["kind"] == "table":
@@ -224,7 +284,7 @@ def parse_config(data: dict) -> Problem:
             raise ConfigError(f"obstacle.y: expected as many values as obstacle.x ({len(xs)}), "
                               f"got {len(ys)}")
         if any(b <= a for a, b in zip(xs, xs[1:])):
-            raise ConfigError(f"obstacle.x: expected strictly increasing values, got {list(xs)}")
+            raise ConfigError(f"obstacle.x: expected strictly increasing values, got {_show(list(xs))}")
         if xs[0] > 0.0 or xs[-1] < geo.length:
             raise ConfigError(f"obstacle.x: expected values covering [0, {geo.length:g}] "
                               f"(the bar), got [{xs[0]:g}, {xs[-1]:g}]")
@@ -238,6 +298,7 @@ def parse_config(data: dict) -> Problem:
         friction=Friction(**values["friction"]),
         time=TimeGrid(**values["time"]),
         solver=SolverOptions(**values["solver"]),
+        model=Model(**values["model"]),
     )
 
 
@@ -253,6 +314,34 @@ def read_toml(path: str | Path) -> dict:
         raise ConfigError(f"{path}: cannot read ({exc.strerror})") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{path}: malformed TOML: {exc}") from None
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{path}: malformed TOML: not UTF-8 text (byte {exc.start})") from None
+
+
+def read_config_text(path: str | Path) -> str:
+    """The text of a config file (UTF-8); unreadable or non-UTF-8 files raise ConfigError."""
+    path = Path(path)
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such config file") from None
+    except IsADirectoryError:
+        raise ConfigError(f"{path}: expected a TOML config file, got a directory") from None
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read ({exc.strerror})") from None
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"{path}: malformed TOML: not UTF-8 text (byte {exc.start})") from None
+
+
+def parse_config_text(text: str, source: str = "config") -> Problem:
+    """Parse and validate config TOML text; ``source`` names it in errors."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{source}: malformed TOML: {exc}") from None
+    return parse_config(data)
 
 
 def load_config(path: str | Path) -> Problem:

@@ -21,8 +21,9 @@ STATUS_NAMES = ("separated", "stick", "slip")
 
 
 def law_weights(grid: Grid, law: str) -> np.ndarray:
-    """c_i for each bottom node 0..nx: ω_i (m) for ``distributed``, 1 for ``nodal``."""
-    if law == "distributed":
+    """c_i for each bottom node 0..nx: ω_i (m) for ``distributed`` and ``signorini`` (p is
+    a pressure), 1 for ``nodal``."""
+    if law in ("distributed", "signorini"):
         return grid.line_weights.copy()
     if law == "nodal":
         return np.ones(grid.nx + 1)
@@ -43,13 +44,21 @@ def normal_pressure(w: np.ndarray, g: np.ndarray, stiffness: float):
     return p, dp_dw
 
 
-def classify(p, xi, slip_increment, mu, r) -> np.ndarray:
-    """Status of each node: separated if p = 0, stick if |ξ − r Δu| < μ p, else slip.
+#: Relative margin of the stick test inside Newton (not in the reported status): a node
+#: that slipped in the previous step starts the next one with |ξ| = μp and Δu = 0, so
+#: the strict test would pick its first branch by the last bit of ξ.
+BRANCH_MARGIN = 1e-12
 
-    The one status rule of the package (MODEL-NOTES.md); Newton uses it for its branch.
+
+def classify(p, xi, slip_increment, mu, r, margin: float = 0.0) -> np.ndarray:
+    """Status of each node: separated if p = 0, stick if |ξ − r Δu| < μ p (1 − margin),
+    else slip.
+
+    The one status rule of the package (MODEL-NOTES.md, with margin 0); Newton uses it
+    with ``BRANCH_MARGIN`` for its branch.
     """
     z = xi - r * slip_increment
-    status = np.where(np.abs(z) < mu * p, STICK, SLIP)
+    status = np.where(np.abs(z) < mu * p * (1.0 - margin), STICK, SLIP)
     return np.where(p > 0.0, status, SEPARATED)
 
 
@@ -60,7 +69,7 @@ def friction_projection(xi, slip_increment, p, dp_dw, mu, r):
     on slip P = μ p sign(z) so dP/dw = μ sign(z) dp/dw; separated gives P = 0.
     """
     z = xi - r * slip_increment
-    status = classify(p, xi, slip_increment, mu, r)
+    status = classify(p, xi, slip_increment, mu, r, BRANCH_MARGIN)
     stick = status == STICK
     slip = status == SLIP
     s = np.sign(z)
@@ -69,3 +78,18 @@ def friction_projection(xi, slip_increment, p, dp_dw, mu, r):
     dP_du = np.where(stick, -r, 0.0)
     dP_dw = np.where(slip, mu * s * dp_dw, 0.0)
     return P, status, dP_dxi, dP_du, dP_dw
+
+
+def signorini_projection(p, pen, rho):
+    """Alart–Curnier form of the rigid (Signorini) contact law: p = max(0, p + ρ(−w − g)).
+
+    p: contact pressure unknowns; pen: −w − g (m); rho: augmentation (pressure per metre).
+    Returns (P, active, dP_dp, dP_dw): on the active set P = p + ρ pen, so dP/dp = 1 and
+    dP/dw = −ρ; elsewhere P = 0.  Where there is no obstacle (pen = −inf) P = 0.
+    """
+    z = p + rho * pen
+    active = z > 0.0
+    P = np.where(active, z, 0.0)
+    dP_dp = np.where(active, 1.0, 0.0)
+    dP_dw = np.where(active, -rho, 0.0)
+    return P, active, dP_dp, dP_dw

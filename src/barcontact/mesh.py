@@ -116,7 +116,13 @@ class Grid:
 
     @cached_property
     def w_dofs(self) -> np.ndarray:
+        """The vertical DOFs of the contact line (w for the bar model)."""
         return self.w_dof(np.arange(self.nx + 1))
+
+    @cached_property
+    def top_vertical_dofs(self) -> np.ndarray:
+        """Where the vertical top traction f acts: w itself, which does not depend on y."""
+        return self.w_dofs
 
     @cached_property
     def line_weights(self) -> np.ndarray:

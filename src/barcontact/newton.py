@@ -27,8 +27,12 @@ import numpy as np
 import scipy.sparse as sp
 
 from .contact import friction_projection, normal_pressure
+from .linalg import LinearSolverError
 
 EPS = np.finfo(float).eps
+#: The rounding floor is ROUNDING × ε × (the magnitudes summed in G): a few ε per term of
+#: the sum, a dozen terms per row.
+ROUNDING = 16.0
 
 
 @dataclass
@@ -117,10 +121,11 @@ class StepSolver:
         gfin = np.where(np.isfinite(ln.g), np.abs(ln.g), 0.0)
         magnitude = np.linalg.norm(self._absK @ np.abs(d)) + np.linalg.norm(
             ln.c * stiffness * (np.abs(d[ln.wf]) + gfin) * (p > 0))
-        floor = 64.0 * EPS * (magnitude + np.linalg.norm(F))
+        floor = ROUNDING * EPS * (magnitude + np.linalg.norm(F))
         return scale, floor
 
-    def converged(self, theta, scale, floor, report) -> bool:
+    def converged(self, theta, scale, floor, report, X=None) -> bool:
+        """The step's stopping test on θ = ½‖G‖² (X: the iterate, for subclasses)."""
         norm = np.sqrt(2.0 * theta)
         if norm <= self.tolerance * scale:
             return True
@@ -149,13 +154,23 @@ class StepSolver:
         seen = {self.branch(X, status, u_prev, r)}
         for _ in range(max_iterations):
             scale, floor = self.scales(X, F, stiffness)
+            if not (np.isfinite(theta) and np.isfinite(scale)):
+                # An overflowing load or state would make every relative test pass.
+                report.message = "non-finite residual or load (overflow in the data?)"
+                return X, False
             rel = np.sqrt(2.0 * theta) / scale
             report.residuals.append(float(rel))
-            if self.converged(theta, scale, floor, report):
+            if self.converged(theta, scale, floor, report, X):
                 return X, True
             G, status, _, C = self.evaluate(X, F, u_prev, stiffness, r, want_jacobian=True)
             prev_key = self.branch(X, status, u_prev, r)
-            dX, kry = self.linear_solve(self.K, C, -G)
+            try:
+                dX, kry = self.linear_solve(self.K, C, -G)
+            except LinearSolverError as exc:
+                # A failed linear solve ends this stage like a stalled one: the next
+                # globalisation stage (or bisection) gets its chance.
+                report.message = str(exc)
+                return X, False
             report.krylov_iterations += kry
             report.iterations += 1
             # Backtracking Armijo search on θ = ½‖G‖²; the Newton direction gives the
@@ -189,7 +204,7 @@ class StepSolver:
             X, theta = Xt, tt
         scale, floor = self.scales(X, F, stiffness)
         report.residuals.append(float(np.sqrt(2.0 * theta) / scale))
-        if self.converged(theta, scale, floor, report):
+        if self.converged(theta, scale, floor, report, X):
             return X, True
         report.message = f"no convergence in {max_iterations} iterations"
         return X, False

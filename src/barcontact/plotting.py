@@ -118,7 +118,8 @@ def plot_deformed(result, step=-1, scale=1.0, ax=None, title=None):
     xi = np.asarray(result.records["traction"][idx])
     st = np.asarray(result.records["status"][idx])
     X = x[None, :] + scale * u
-    Y = y[:, None] + scale * w[None, :]
+    v = result.records.get("v")  # plane strain: the field v(x, y); the bar: w up y
+    Y = y[:, None] + scale * (np.asarray(v[idx]) if v else w[None, :])
 
     # --- deformed mesh: every grid row and column, outline heavier.
     segs = [np.column_stack([X[j], Y[j]]) for j in range(X.shape[0])]

@@ -19,11 +19,13 @@ from typing import Callable
 import numpy as np
 
 #: The normal-compliance laws of MODEL-NOTES.md.
-CONTACT_LAWS = ("distributed", "nodal")
+CONTACT_LAWS = ("distributed", "nodal", "signorini")
 #: The foundation shapes.
 OBSTACLE_KINDS = ("planar", "circular", "table")
+#: The mechanical models: the paper's bar, or full plane strain (docs/model-validity.md).
+MODEL_KINDS = ("bar", "plane-strain")
 #: The linear solver back ends.
-LINEAR_SOLVERS = ("direct", "cgs-ilu")
+LINEAR_SOLVERS = ("direct", "cgs-ilu", "plain")
 
 
 @dataclass(frozen=True)
@@ -130,8 +132,10 @@ class Contact:
     """Normal compliance −σ_ν = λ_nc (−w − g)₊.
 
     stiffness: λ_nc; N/m³ (pressure per metre of penetration) for the distributed law,
-        N/m² (force per unit depth per metre) for the nodal law, as the paper states.
-    law: ``"distributed"`` or ``"nodal"`` (see docs/model.md).
+        N/m² (force per unit depth per metre) for the nodal law, as the paper states;
+        not used by the rigid ``"signorini"`` law.
+    law: ``"distributed"``, ``"nodal"`` (see docs/model.md) or ``"signorini"`` (rigid
+        foundation, no penetration; p is a Lagrange multiplier, docs/solver.md).
     """
 
     stiffness: float = 100.0
@@ -162,7 +166,9 @@ class TimeGrid:
 class SolverOptions:
     """Nonlinear and linear solver settings (docs/solver.md).
 
-    linear: ``"direct"`` or ``"cgs-ilu"``.
+    linear: ``"direct"`` (the fast path condensed onto the contact line, the default),
+        ``"plain"`` (full Newton, sparse LU of the assembled Newton matrix) or
+        ``"cgs-ilu"`` (full Newton, the paper's CGS + ILU).
     tolerance: relative residual ‖G‖/‖F‖ required at every step.
     max_iterations: Newton iterations per attempt.
     augmentation: dimensionless factor κ in r_i = κ K_ii / c_i, the augmented-Lagrangian
@@ -178,6 +184,14 @@ class SolverOptions:
 
 
 @dataclass(frozen=True)
+class Model:
+    """Which mechanical model: ``"bar"`` (paper: u(x, y), w(x)) or ``"plane-strain"``
+    (u(x, y), v(x, y) on the same grid, QM6 elements; "w" is then v(x, −h))."""
+
+    kind: str = "bar"
+
+
+@dataclass(frozen=True)
 class Problem:
     """One complete problem: the data of paper §5 by default."""
 
@@ -190,6 +204,7 @@ class Problem:
     friction: Friction = field(default_factory=Friction)
     time: TimeGrid = field(default_factory=TimeGrid)
     solver: SolverOptions = field(default_factory=SolverOptions)
+    model: Model = field(default_factory=Model)
 
     def replace(self, **sections) -> "Problem":
         """A copy with whole sections replaced, e.g. ``p.replace(contact=Contact(1e3))``."""

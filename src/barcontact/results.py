@@ -10,7 +10,6 @@ from __future__ import annotations
 import csv
 import json
 import os
-import tempfile
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -28,7 +27,9 @@ class StepRecord:
     u: (ny+1, nx+1) horizontal displacement (m); w: (nx+1,) vertical displacement (m);
     penetration: −w − g (m, signed); pressure: p_i (N/m² distributed, N/m nodal);
     traction: ξ_i (same units as pressure); status: 0 separated, 1 stick, 2 slip;
-    stress: (ny, nx, 3) σ_xx, σ_yy, σ_xy at element centres (N/m²).
+    stress: (ny, nx, 3) σ_xx, σ_yy, σ_xy at element centres (N/m²);
+    v: (ny+1, nx+1) vertical displacement field (m), plane-strain model only (None for
+    the bar, whose vertical displacement w does not depend on y).
     """
 
     step: int
@@ -41,9 +42,13 @@ class StepRecord:
     status: np.ndarray
     stress: np.ndarray
     newton: object = None
+    #: The bisections of this step ({t_from, t_to, depth} dicts); Result.append fills it
+    #: in, so that an ``on_step`` callback (checkpoints) sees them.
+    bisections: list | None = None
+    v: np.ndarray | None = None
 
 
-_STACKED = ("u", "w", "penetration", "pressure", "traction", "status", "stress")
+_STACKED = ("u", "w", "penetration", "pressure", "traction", "status", "stress", "v")
 
 
 @dataclass
@@ -62,6 +67,7 @@ class Result:
     active_set_changes: list[list[int]] = field(default_factory=list)
     krylov_iterations: list[int] = field(default_factory=list)
     strategies: list[str] = field(default_factory=list)
+    rounding_limited: list[bool] = field(default_factory=list)
     bisections: list[dict] = field(default_factory=list)
     converged: bool = True
     failed_step: int | None = None
@@ -78,14 +84,17 @@ class Result:
         self.steps.append(rec.step)
         self.times.append(rec.time)
         for k in _STACKED:
-            self.records[k].append(getattr(rec, k))
+            if getattr(rec, k) is not None:  # an optional field this model lacks
+                self.records[k].append(getattr(rec, k))
         rep = rec.newton
         self.newton_iterations.append(rep.iterations)
         self.residuals.append(list(rep.residuals))
         self.active_set_changes.append(list(rep.active_set_changes))
         self.krylov_iterations.append(rep.krylov_iterations)
         self.strategies.append(rep.strategy)
+        self.rounding_limited.append(bool(rep.rounding_limited))
         self.bisections.extend({"step": rec.step, **b} for b in bisections)
+        rec.bisections = [dict(b) for b in bisections]
 
     def fail(self, step: int, report, bisections: list[dict]) -> None:
         self.converged = False
@@ -127,6 +136,7 @@ class Result:
         if not self.converged:
             out.update(failed_step=self.failed_step, message=self.message,
                        last_residuals=self.last_residuals)
+        out["rounding_limited_steps"] = [n for n, f in zip(self.steps, self.rounding_limited) if f]
         out["max_relative_residual"] = max((r[-1] for r in self.residuals if r), default=None)
         return out
 
@@ -149,11 +159,26 @@ class Result:
 CONTACT_COLUMNS = ("x", "w", "u", "gap", "penetration", "pressure", "traction", "status")
 
 
+def temp_file(path: Path) -> tuple[int, str]:
+    """Create a new hidden temporary file beside ``path``; returns (fd, name).
+
+    Unlike ``tempfile.mkstemp`` (mode 0600) the file gets the usual permissions (0666
+    less the umask), so that the file renamed into place is readable like any other."""
+    path = Path(path)
+    for _ in range(100):
+        name = path.parent / f".{path.name}.{os.urandom(6).hex()}.tmp"
+        try:
+            return os.open(name, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666), str(name)
+        except FileExistsError:
+            continue
+    raise FileExistsError(f"cannot create a temporary file beside {path}")
+
+
 def atomic_write_text(path: Path, text: str) -> None:
     """Write text to a temporary file beside path, then rename it into place, so that a
     reader never sees half a file."""
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    fd, tmp = temp_file(path)
     try:
         with os.fdopen(fd, "w", newline="") as fh:
             fh.write(text)
@@ -179,3 +204,53 @@ def write_contact_csv(result: Result, path: Path) -> None:
     for row in result.contact_rows():
         wr.writerow({k: (repr(float(v)) if k != "status" else v) for k, v in row.items()})
     atomic_write_text(path, buf.getvalue())
+
+
+# ----------------------------------------------------------------- comparison
+
+
+def _same(a, b) -> bool:
+    """Bit-for-bit equality of nested lists / dicts / arrays / numbers (NaN equals NaN,
+    0.0 differs from -0.0, int8 differs from int64)."""
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        if not (isinstance(a, np.ndarray) and isinstance(b, np.ndarray)):
+            return False
+        return (a.dtype == b.dtype and a.shape == b.shape
+                and np.ascontiguousarray(a).tobytes() == np.ascontiguousarray(b).tobytes())
+    if isinstance(a, dict) and isinstance(b, dict):
+        return a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
+    if isinstance(a, (list, tuple)) and isinstance(b, (list, tuple)):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b))
+    if isinstance(a, (bool, np.bool_)) or isinstance(b, (bool, np.bool_)):
+        return isinstance(a, (bool, np.bool_)) and isinstance(b, (bool, np.bool_)) and a == b
+    if isinstance(a, (float, np.floating)) or isinstance(b, (float, np.floating)):
+        # numpy and Python floats alike, compared by their exact binary value
+        return (isinstance(a, (float, np.floating)) and isinstance(b, (float, np.floating))
+                and float(a).hex() == float(b).hex())
+    if isinstance(a, (int, np.integer)) and isinstance(b, (int, np.integer)):
+        return int(a) == int(b)
+    return type(a) is type(b) and a == b
+
+
+def result_differences(a: Result, b: Result, ignore=("solve_time_s",)) -> list[str]:
+    """The fields in which two Results differ, bit for bit (an empty list when equal).
+
+    ``solve_time_s`` is a wall-clock time and is ignored by default.
+    """
+    import dataclasses
+
+    out = []
+    for name in (f.name for f in dataclasses.fields(Result)):
+        if name in ignore:
+            continue
+        va, vb = getattr(a, name), getattr(b, name)
+        if name == "records":
+            for k in _STACKED:
+                if not _same(list(va[k]), list(vb[k])):
+                    out.append(f"records[{k!r}]")
+        elif name == "problem":
+            if va != vb:
+                out.append(name)
+        elif not _same(va, vb):
+            out.append(name)
+    return out

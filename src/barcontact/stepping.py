@@ -4,16 +4,18 @@ from __future__ import annotations
 
 import logging
 import time as _time
+from functools import cached_property
 from typing import Callable
 
 import numpy as np
 
-from .assembly import nominal_load, stiffness
+from .assembly import nominal_load
+from .condensed import FastPath
 from .contact import classify, law_weights, normal_pressure, penetration
-from .element import element_stresses
 from .linalg import make_solver
-from .mesh import Grid
+from .models import bottom_u_diagonal, model_for
 from .newton import ContactLine, NewtonReport, StepSolver
+from .signorini import SignoriniLine, SignoriniStepSolver, penetration_tolerance
 from .obstacles import gap
 from .problem import Problem
 from .results import Result, StepRecord
@@ -22,16 +24,23 @@ log = logging.getLogger(__name__)
 
 
 class Discretization:
-    """Everything of a problem that does not change in time: grid, K, loads, contact line."""
+    """Everything of a problem that does not change in time: grid, K, loads, contact line.
+
+    The sparse K (``K``, ``K_full``) is assembled on first use only: the default fast
+    path (``condensed.py``) never needs it.
+    """
+
+    #: The fast path's shared set-up (``condensed.FastShared``), set by ``solve_many``.
+    fast_shared = None
 
     def __init__(self, problem: Problem):
         self.problem = problem
-        self.grid = grid = Grid(problem.geometry, problem.mesh)
+        self.model = model = model_for(problem)
+        self.grid = grid = model.grid_class(problem.geometry, problem.mesh)
         mat = problem.material
-        self.K_full = stiffness(grid, mat.E1, mat.E6)
         free = grid.free_dofs
-        self.K = self.K_full[free][:, free].tocsr()
-        self.F_nominal = nominal_load(problem, grid)
+        self.n_free = free.size
+        self.F_nominal = nominal_load(problem, grid, model.volume_load)
         # Free-DOF positions of the bottom u and of w, nodes 1..nx (node 0 is clamped).
         pos = np.full(grid.n_dofs, -1)
         pos[free] = np.arange(free.size)
@@ -43,12 +52,53 @@ class Discretization:
         uf = pos[grid.bottom_u_dofs[nodes]]
         wf = pos[grid.w_dofs[nodes]]
         c = self.c_all[nodes]
+        k_diag = bottom_u_diagonal(model.element_stiffness(grid, mat), nodes.size)
         # r_i = κ K_ii / c_i makes c_i r_i the diagonal stiffness of the bottom u DOF,
         # so the stick rows of the Newton matrix are scaled like the equilibrium rows.
-        r = problem.solver.augmentation * self.K.diagonal()[uf] / c
-        self.line = ContactLine(uf=uf, wf=wf, c=c, g=self.g_all[nodes],
-                                stiffness=problem.contact.stiffness,
-                                mu=problem.friction.coefficient, r=r)
+        r = problem.solver.augmentation * k_diag / c
+        line = dict(uf=uf, wf=wf, c=c, g=self.g_all[nodes], stiffness=problem.contact.stiffness,
+                    mu=problem.friction.coefficient, r=r)
+        if self.signorini:
+            # ρ_i scaled like r_i, on the vertical DOF's diagonal stiffness.
+            rho = problem.solver.augmentation * self.K.diagonal()[wf] / c
+            # No penalty: the λ-continuation stage of the globalisation does not apply.
+            line["stiffness"] = 0.0
+            self.line = SignoriniLine(
+                **line, rho=rho,
+                penetration_tolerance=penetration_tolerance(problem.geometry.half_thickness,
+                                                            self.g_all))
+        else:
+            self.line = ContactLine(**line)
+
+    @property
+    def signorini(self) -> bool:
+        """Rigid foundation: p is an unknown (signorini.py)."""
+        return self.problem.contact.law == "signorini"
+
+    @property
+    def state_size(self) -> int:
+        """Length of the Newton vector X = [d, ξ] (penalty laws) or [d, ξ, p] (Signorini)."""
+        return self.n_free + (2 if self.signorini else 1) * self.contact_nodes.size
+
+    def pressure(self, X: np.ndarray, w: np.ndarray) -> np.ndarray:
+        """p at every bottom node 0..nx (N/m² or N/m): the law's function of w, or the
+        Signorini multipliers (0 at the clamped node, which carries no unknown)."""
+        if not self.signorini:
+            return normal_pressure(w, self.g_all, self.problem.contact.stiffness)[0]
+        p = np.zeros(self.grid.nx + 1)
+        p[self.contact_nodes] = X[self.n_free + self.contact_nodes.size:]
+        return p
+
+    @cached_property
+    def K_full(self):
+        """Global K over all DOFs (sparse CSR), assembled on first use."""
+        return self.model.stiffness(self.grid, self.problem.material)
+
+    @cached_property
+    def K(self):
+        """K on the free DOFs (sparse CSR), assembled on first use."""
+        free = self.grid.free_dofs
+        return self.K_full[free][:, free].tocsr()
 
     def load(self, t: float) -> np.ndarray:
         """Free part of the load vector at time t (s)."""
@@ -65,25 +115,42 @@ def record_step(disc: Discretization, n: int, t: float, X: np.ndarray,
                 u_prev_bottom: np.ndarray, report: NewtonReport) -> StepRecord:
     """Post-process the converged state at t_n into the quantities of a Result."""
     grid, prob, ln = disc.grid, disc.problem, disc.line
-    nf = disc.K.shape[0]
+    nf = disc.n_free
     d = disc.full_displacement(X[:nf])
     u, w = grid.split(d)
     xi = np.zeros(grid.nx + 1)
-    xi[disc.contact_nodes] = X[nf:]
-    p, _ = normal_pressure(w, disc.g_all, prob.contact.stiffness)
+    xi[disc.contact_nodes] = X[nf:nf + disc.contact_nodes.size]
+    p = disc.pressure(X, w)
     du = u[0] - u_prev_bottom
     r_all = np.zeros(grid.nx + 1)
     r_all[disc.contact_nodes] = ln.r
     status = classify(p, xi, du, prob.friction.coefficient, r_all)
-    el = grid.element_dofs
-    mat = prob.material
-    stress = element_stresses(d[el[:, :4]], d[el[:, 4:]], grid.a, grid.b,
-                              mat.lame_lambda, mat.E1, mat.E6).reshape(grid.ny, grid.nx, 3)
+    stress = disc.model.stresses(grid, d, prob.material)
+    v = grid.fields(d)[1].copy() if disc.model.kind == "plane-strain" else None
     return StepRecord(
-        step=n, time=t, u=u.copy(), w=w.copy(),
+        step=n, time=t, u=u.copy(), w=w.copy(), v=v,
         penetration=penetration(w, disc.g_all), pressure=p, traction=xi,
         status=status.astype(np.int8), stress=stress, newton=report,
     )
+
+
+def make_step_solver(disc: Discretization, shared=None):
+    """The step solver of ``problem.solver.linear``: ``direct`` is the condensed fast
+    path (docs/solver.md); ``plain`` and ``cgs-ilu`` run the full Newton on the assembled
+    Newton matrix.  ``shared`` (from ``solve_many``) reuses S across problems."""
+    opts = disc.problem.solver
+    if disc.signorini:
+        # The rigid law carries p as an unknown; it runs on the assembled Newton matrix
+        # ("direct" then means the sparse LU of "plain").
+        linear = "plain" if opts.linear == "direct" else opts.linear
+        return SignoriniStepSolver(disc.K, disc.line, make_solver(linear), opts.tolerance,
+                                   opts.max_iterations)
+    if opts.linear == "direct" and disc.model.kind == "bar":
+        return FastPath(disc, opts, shared if shared is not None else disc.fast_shared)
+    # The fast path's fast diagonalisation is the bar's; plane strain uses sparse LU.
+    linear = "plain" if opts.linear == "direct" else opts.linear
+    return StepSolver(disc.K, disc.line, make_solver(linear), opts.tolerance,
+                      opts.max_iterations)
 
 
 def run(problem: Problem, on_step: Callable[[StepRecord], None] | None = None,
@@ -93,11 +160,9 @@ def run(problem: Problem, on_step: Callable[[StepRecord], None] | None = None,
     t0 = _time.perf_counter()
     disc = discretization or Discretization(problem)
     grid = disc.grid
-    linear = make_solver(problem.solver.linear)
-    solver = StepSolver(disc.K, disc.line, linear, problem.solver.tolerance,
-                        problem.solver.max_iterations)
-    nf = disc.K.shape[0]
-    X = np.zeros(nf + disc.line.uf.size)
+    solver = make_step_solver(disc)
+    nf = disc.n_free
+    X = np.zeros(disc.state_size)
     first = 1
     if start is not None:
         first, X = start[0] + 1, start[1].copy()
@@ -121,7 +186,7 @@ def run(problem: Problem, on_step: Callable[[StepRecord], None] | None = None,
                      report.residuals[-1] if report.residuals else 0.0)
         else:
             result.fail(n, report, bis)
-            log.error("step %d failed: %s", n, report.message)
+            log.info("step %d failed: %s", n, report.message)  # the Result (and CLI) say it
             break
     result.solve_time_s = _time.perf_counter() - t0
     result.final_state = X
@@ -152,3 +217,26 @@ def _advance(solver: StepSolver, disc: Discretization, X, t_prev, t_next, depth_
         strategy="bisection", message=rep2.message,
     )
     return X2, merged, bis + b1 + b2, Xs
+
+
+def state_from_result(disc: Discretization, u: np.ndarray, w: np.ndarray,
+                      traction: np.ndarray, v: np.ndarray | None = None,
+                      pressure: np.ndarray | None = None) -> np.ndarray:
+    """The Newton vector X = [free displacements, ξ at bottom nodes 1..nx] of a stored
+    step, from its u (ny+1, nx+1) (m), w (nx+1,) (m) and traction ξ (nx+1,) (N/m² or N/m).
+
+    It is exactly (bit for bit) the X that ``run`` carried after that step, so
+    ``run(problem, start=(n, state_from_result(...)))`` continues from the same state
+    (``barcontact run --resume``), and the continued steps are bit-identical to an
+    uninterrupted run as long as no step solver keeps state from one step to the next.
+    """
+    grid = disc.grid
+    vertical = w if v is None else np.asarray(v, dtype=float).ravel()  # v: plane strain
+    d = np.concatenate([np.asarray(u, dtype=float).ravel(), np.asarray(vertical, dtype=float)])
+    if d.size != grid.n_dofs:
+        raise ValueError(f"state_from_result: {d.size} displacement values for a grid "
+                         f"with {grid.n_dofs} DOFs")
+    parts = [d[grid.free_dofs], np.asarray(traction, dtype=float)[disc.contact_nodes]]
+    if disc.signorini:  # the multipliers are part of the state
+        parts.append(np.asarray(pressure, dtype=float)[disc.contact_nodes])
+    return np.concatenate(parts)

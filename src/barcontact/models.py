@@ -1,0 +1,78 @@
+"""The two mechanical models behind one small interface: the paper's bar and plane strain.
+
+``model_for(problem)`` returns the object that knows the model's grid (DOF maps), its
+element matrix, stiffness, volume loads and element stresses; everything downstream
+(contact line, Newton, outputs) only sees the contact DOFs and the fields u and "w".
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import assembly, element, planestrain
+from .mesh import Grid
+from .problem import Problem
+
+
+class BarModel:
+    """Sofonea–Shillor bar: u(x, y) bilinear, w(x) linear (paper §4)."""
+
+    kind = "bar"
+    grid_class = Grid
+
+    def element_stiffness(self, grid, material) -> np.ndarray:
+        return element.element_stiffness(grid.a, grid.b, material.E1, material.E6)
+
+    def stiffness(self, grid, material):
+        return assembly.scatter(self.element_stiffness(grid, material), grid.element_dofs,
+                                grid.n_dofs)
+
+    volume_load = staticmethod(assembly.body_load)
+
+    def stresses(self, grid, d, material) -> np.ndarray:
+        """σ_xx, σ_yy, σ_xy at element centres (N/m²), shape (ny, nx, 3): the centre
+        value of B (element.strain_matrix at ξ = η = 0) applied by slicing the grid,
+        which is ~10× cheaper than gathering the element DOFs."""
+        u, w = grid.split(d)
+        du_x = np.diff(u, axis=1)  # (ny+1, nx): u(i+1, j) − u(i, j)
+        du_y = np.diff(u, axis=0)  # (ny, nx+1)
+        u_x = 0.5 * (du_x[:-1] + du_x[1:]) / grid.a
+        u_y = 0.5 * (du_y[:, :-1] + du_y[:, 1:]) / grid.b
+        w_x = np.diff(w) / grid.a
+        out = np.empty((grid.ny, grid.nx, 3))
+        out[..., 0] = material.E1 * u_x
+        out[..., 1] = material.lame_lambda * u_x  # ε_yy = 0 in the bar model
+        out[..., 2] = material.E6 * (u_y + w_x[None, :])
+        return out
+
+
+class PlaneStrainModel(BarModel):
+    """Full plane strain, Q1 + incompatible modes (planestrain.py)."""
+
+    kind = "plane-strain"
+    grid_class = planestrain.PlaneStrainGrid
+
+    def element_stiffness(self, grid, material) -> np.ndarray:
+        return planestrain.element_stiffness(grid.a, grid.b, material)
+
+    volume_load = staticmethod(planestrain.body_load)
+
+    def stresses(self, grid, d, material) -> np.ndarray:
+        return planestrain.element_stresses(grid, d, material).reshape(grid.ny, grid.nx, 3)
+
+
+MODELS = {"bar": BarModel(), "plane-strain": PlaneStrainModel()}
+
+
+def model_for(problem: Problem):
+    return MODELS[problem.model.kind]
+
+
+def bottom_u_diagonal(Ke: np.ndarray, n_nodes: int) -> np.ndarray:
+    """K's diagonal at the bottom u DOFs of nodes 1..nx without assembling K: each node
+    is the lower-right corner (local 2) of one bottom element and the lower-left corner
+    (local 1) of the next, except the free end.  Local u1, u2 are DOFs 0, 1 in both
+    models."""
+    k = np.full(n_nodes, Ke[1, 1] + Ke[0, 0])
+    k[-1] = Ke[1, 1]
+    return k

@@ -1,0 +1,150 @@
+"""Full plane-strain model beside the bar model: u(x, y) and v(x, y) on the same grid.
+
+The reference the bar model approximates (issue 6).  Elements are bilinear Q1
+rectangles enriched with Wilson–Taylor incompatible modes (QM6): each displacement
+component gets the bubble modes (1 − ξ²) and (1 − η²), condensed out element by element.
+Plain Q1 locks in bending when the bar is thin (its parasitic shear grows like (a/b)²);
+the incompatible modes represent pure bending exactly on rectangles, so a thin
+cantilever with four elements across the thickness follows beam theory
+(tests/test_planestrain.py), and on rectangles QM6 passes the patch test.
+
+DOFs: u at grid node (i, j) is ``j (nx+1) + i`` as in the bar model, v is ``n_u +
+j (nx+1) + i``.  The contact line is the bottom fibre: "w" in every output is v(x, −h).
+"""
+
+from __future__ import annotations
+
+from functools import cached_property
+
+import numpy as np
+import scipy.sparse as sp
+
+from .element import ETA_K, XI_K
+from .mesh import Grid
+from .problem import Material
+
+_G2 = np.array([-1.0, 1.0]) / np.sqrt(3.0)
+
+
+def elasticity_matrix(material: Material) -> np.ndarray:
+    """Plane-strain D (N/m²) acting on [ε_xx, ε_yy, 2ε_xy]."""
+    lam, mu = material.lame_lambda, material.lame_delta
+    return np.array([[lam + 2 * mu, lam, 0.0], [lam, lam + 2 * mu, 0.0], [0.0, 0.0, mu]])
+
+
+def _b_matrices(xi: float, eta: float, a: float, b: float):
+    """Strain matrices of the 8 nodal DOFs [u1..u4, v1..v4] and of the 4 incompatible
+    modes [αu1, αu2, αv1, αv2] at (ξ, η); each maps to [ε_xx, ε_yy, 2ε_xy] (1/m)."""
+    dn_dx = XI_K * (1.0 + ETA_K * eta) / (2.0 * a)
+    dn_dy = ETA_K * (1.0 + XI_K * xi) / (2.0 * b)
+    Bd = np.zeros((3, 8))
+    Bd[0, :4] = dn_dx
+    Bd[1, 4:] = dn_dy
+    Bd[2, :4] = dn_dy
+    Bd[2, 4:] = dn_dx
+    # Bubble derivatives: d(1 − ξ²)/dx = −2ξ (2/a), d(1 − η²)/dy = −2η (2/b).
+    gx, gy = -4.0 * xi / a, -4.0 * eta / b
+    Ba = np.zeros((3, 4))
+    Ba[0, 0] = gx
+    Ba[2, 1] = gy
+    Ba[1, 3] = gy
+    Ba[2, 2] = gx
+    return Bd, Ba
+
+
+def element_stiffness(a: float, b: float, material: Material) -> np.ndarray:
+    """QM6 element stiffness (N/m per unit depth), 8 × 8 over [u1..u4, v1..v4].
+
+    2 × 2 Gauss integrates every product exactly on a rectangle; the incompatible modes
+    are condensed: K = K_dd − K_da K_aa⁻¹ K_ad.
+    """
+    D = elasticity_matrix(material)
+    Kdd, Kda, Kaa = np.zeros((8, 8)), np.zeros((8, 4)), np.zeros((4, 4))
+    jac = a * b / 4.0
+    for xi in _G2:
+        for eta in _G2:
+            Bd, Ba = _b_matrices(xi, eta, a, b)
+            Kdd += Bd.T @ D @ Bd * jac
+            Kda += Bd.T @ D @ Ba * jac
+            Kaa += Ba.T @ D @ Ba * jac
+    return Kdd - Kda @ np.linalg.solve(Kaa, Kda.T)
+
+
+class PlaneStrainGrid(Grid):
+    """The same nx × ny grid with two displacement components per node."""
+
+    @property
+    def n_dofs(self) -> int:
+        return 2 * self.n_u
+
+    def v_dof(self, i, j) -> np.ndarray:
+        """Global index of v at grid node (i, j)."""
+        return self.n_u + self.u_dof(i, j)
+
+    def w_dof(self, i) -> np.ndarray:
+        """The "vertical displacement of the contact line": v at the bottom fibre."""
+        return self.v_dof(i, 0)
+
+    @cached_property
+    def element_dofs(self) -> np.ndarray:
+        """(nx*ny, 8) element DOFs [u1..u4, v1..v4], nodes counter-clockwise."""
+        quads = Grid.element_dofs.func(self)[:, :4]
+        return np.concatenate([quads, quads + self.n_u], axis=1)
+
+    @cached_property
+    def quads(self) -> np.ndarray:
+        return self.element_dofs[:, :4]
+
+    @cached_property
+    def clamped_dofs(self) -> np.ndarray:
+        """u and v at x = 0, every j."""
+        col = self.u_dof(0, np.arange(self.ny + 1))
+        return np.concatenate([col, col + self.n_u])
+
+    @cached_property
+    def top_vertical_dofs(self) -> np.ndarray:
+        """v at the top edge, where the vertical traction f acts."""
+        return self.v_dof(np.arange(self.nx + 1), self.ny)
+
+    def split(self, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Full DOF vector → (u of shape (ny+1, nx+1), v at the bottom fibre (nx+1,))."""
+        u, v = self.fields(d)
+        return u, v[0]
+
+    def fields(self, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Full DOF vector → (u, v), each of shape (ny+1, nx+1) (m)."""
+        shape = (self.ny + 1, self.nx + 1)
+        return d[: self.n_u].reshape(shape), d[self.n_u :].reshape(shape)
+
+
+def stiffness(grid: PlaneStrainGrid, material: Material) -> sp.csr_matrix:
+    """Global plane-strain K (N/m per unit depth) over all DOFs."""
+    from .assembly import scatter
+
+    return scatter(element_stiffness(grid.a, grid.b, material), grid.element_dofs, grid.n_dofs)
+
+
+def body_load(grid: PlaneStrainGrid, body_x, body_y) -> np.ndarray:
+    """Consistent nodal loads of volume forces b_x on u and b_y on v (N/m³), 3 × 3 Gauss."""
+    from .assembly import quadrature_points
+
+    F = np.zeros(grid.n_dofs)
+    xq, yq, wq, N, _ = quadrature_points(grid)  # N serves u and v alike
+    dofs = grid.element_dofs
+    for force, cols in ((body_x, dofs[:, :4]), (body_y, dofs[:, 4:])):
+        if force is not None:
+            np.add.at(F, cols, (force(xq, yq) * wq) @ N)
+    return F
+
+
+def element_stresses(grid: PlaneStrainGrid, d: np.ndarray, material: Material) -> np.ndarray:
+    """σ_xx, σ_yy, σ_xy at element centres (N/m²), shape (nx*ny, 3).
+
+    The incompatible modes have zero gradient at the centre, so the nodal DOFs alone
+    give the centre strain."""
+    Bd, _ = _b_matrices(0.0, 0.0, grid.a, grid.b)
+    eps = d[grid.element_dofs] @ Bd.T
+    sig = eps @ elasticity_matrix(material).T
+    return sig
+
+

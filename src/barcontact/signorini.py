@@ -1,0 +1,123 @@
+"""The rigid-foundation (Signorini) limit: ``[contact] law = "signorini"``.
+
+No penetration, −w − g ≤ 0, and a contact pressure p ≥ 0 that acts as a Lagrange
+multiplier with p (−w − g) = 0; Coulomb friction uses that p.  Solved, like the penalty
+laws, by the generalised Newton of ``newton.StepSolver`` (same globalisation stages), on
+X = (d, ξ, p) with the Alart–Curnier residuals
+
+    G1 = K d − F − Σ c_i p_i e_{w_i} − Σ c_i ξ_i e_{u_i}
+    G2 = c_i (ξ_i − Proj_[−μ P_i, μ P_i](ξ_i − r_i Δu_i))
+    G3 = c_i (p_i − P_i),   P_i = max(0, p_i + ρ_i (−w_i − g_i))
+
+where ρ_i = κ K_{w_i w_i} / c_i is scaled like r_i.  c_i are the trapezoidal weights
+(p is a pressure, N/m², as in the distributed law).  At a solution P_i = p_i, so ρ, like
+r, shapes the path and not the answer.  A step converges when the residual meets the
+tolerance *and* the largest penetration is below max(1e-12 h, rounding of w).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.sparse as sp
+
+from .contact import BRANCH_MARGIN, SLIP, STICK, classify, signorini_projection
+from .newton import EPS, ROUNDING, ContactLine, StepSolver
+
+
+@dataclass
+class SignoriniLine(ContactLine):
+    """A ContactLine plus the normal augmentation ρ_i and the penetration bound (m)."""
+
+    rho: np.ndarray = None
+    penetration_tolerance: float = 0.0
+
+
+class SignoriniStepSolver(StepSolver):
+    """StepSolver on X = (d, ξ, p) for the rigid foundation."""
+
+    #: ρ is damped with r by the globalisation's smaller-augmentation stage.
+    _rho_scale = 1.0
+
+    @property
+    def state_size(self) -> int:
+        return self.nf + 2 * self.nc
+
+    def newton(self, X, F, u_prev, stiffness, r, *args, **kwargs):
+        # The stage that shrinks r (newton.StepSolver.solve) shrinks ρ by the same factor.
+        self._rho_scale = float(r[0] / self.line.r[0]) if r.size else 1.0
+        try:
+            return super().newton(X, F, u_prev, stiffness, r, *args, **kwargs)
+        finally:
+            self._rho_scale = 1.0
+
+    def _parts(self, X):
+        nf, nc = self.nf, self.nc
+        return X[:nf], X[nf:nf + nc], X[nf + nc:]
+
+    def _normal(self, d, p):
+        ln = self.line
+        pen = -d[ln.wf] - ln.g
+        return pen, signorini_projection(p, pen, ln.rho * self._rho_scale)
+
+    def evaluate(self, X, F, u_prev, stiffness, r, want_jacobian=False):
+        ln = self.line
+        d, xi, p = self._parts(X)
+        u = d[ln.uf]
+        pen, (Pn, active, dPn_dp, dPn_dw) = self._normal(d, p)
+        du = u - u_prev
+        z = xi - r * du
+        status = classify(Pn, xi, du, ln.mu, r, BRANCH_MARGIN)
+        stick, slip = status == STICK, status == SLIP
+        s = np.sign(z)
+        Pf = np.where(stick, z, np.where(slip, ln.mu * Pn * s, 0.0))
+        G1 = self.K @ d - F
+        G1[ln.wf] -= ln.c * p
+        G1[ln.uf] -= ln.c * xi
+        G = np.concatenate([G1, ln.c * (xi - Pf), ln.c * (p - Pn)])
+        if not want_jacobian:
+            return G, status, Pn
+        nf, nc, c = self.nf, self.nc, ln.c
+        k = np.arange(nc)
+        rx, rp = nf + k, nf + nc + k  # rows (and columns) of ξ and p
+        dPf_dxi = np.where(stick, 1.0, 0.0)
+        dPf_du = np.where(stick, -r, 0.0)
+        dPf_dw = np.where(slip, ln.mu * s * dPn_dw, 0.0)
+        dPf_dp = np.where(slip, ln.mu * s * dPn_dp, 0.0)
+        rows = np.concatenate([ln.wf, ln.uf, rx, rx, rx, rx, rp, rp])
+        cols = np.concatenate([rp, rx, ln.uf, ln.wf, rx, rp, rp, ln.wf])
+        vals = np.concatenate([-c, -c, -c * dPf_du, -c * dPf_dw, c * (1.0 - dPf_dxi),
+                               -c * dPf_dp, c * (1.0 - dPn_dp), -c * dPn_dw])
+        n = nf + 2 * nc
+        return G, status, Pn, sp.coo_matrix((vals, (rows, cols)), shape=(n, n))
+
+    def scales(self, X, F, stiffness):
+        ln = self.line
+        d, xi, p = self._parts(X)
+        contact = np.concatenate([ln.c * p, ln.c * xi])
+        scale = max(np.linalg.norm(F), np.linalg.norm(contact), 1e-300)
+        gfin = np.where(np.isfinite(ln.g), np.abs(ln.g), 0.0)
+        magnitude = (np.linalg.norm(self._absK @ np.abs(d))
+                     + np.linalg.norm(ln.c * ln.rho * (np.abs(d[ln.wf]) + gfin)))
+        return scale, ROUNDING * EPS * (magnitude + np.linalg.norm(F))
+
+    def converged(self, theta, scale, floor, report, X=None) -> bool:
+        if not super().converged(theta, scale, floor, report, X):
+            return False
+        d, _, _ = self._parts(X)
+        pen = -d[self.line.wf] - self.line.g
+        return float(np.max(pen, initial=-np.inf)) <= self.line.penetration_tolerance
+
+    def branch(self, X, status, u_prev, r) -> bytes:
+        d, xi, p = self._parts(X)
+        z = xi - r * (d[self.line.uf] - u_prev)
+        _, (_, active, _, _) = self._normal(d, p)
+        key = status.astype(np.int8) * np.where(z > 0, 1, -1).astype(np.int8)
+        return key.tobytes() + active.tobytes()
+
+
+def penetration_tolerance(half_thickness: float, g: np.ndarray) -> float:
+    """max(1e-12 h, 64 ε max|g|) (m): the bound the issue asks for, or rounding of w."""
+    gfin = np.abs(g[np.isfinite(g)])
+    return max(1e-12 * half_thickness, 64.0 * EPS * float(np.max(gfin, initial=0.0)))
