@@ -15,6 +15,8 @@ from .config import ConfigError, load_config, parse_config
 from .problem import (Contact, Friction, Geometry, Load, Material, Mesh, Obstacle, Problem,
                       SolverOptions, TimeGrid)
 from .results import Result
+from .h5io import read_result, write_result
+from .many import solve_many
 
 try:
     __version__ = version("barcontact")
@@ -36,6 +38,7 @@ def solve(problem: Problem, on_step=None) -> Result:
 
 __all__ = [
     "Contact", "ConfigError", "Friction", "Geometry", "Load", "Material", "Mesh", "Obstacle",
-    "Problem", "Result", "SolverOptions", "TimeGrid", "load_config", "parse_config", "solve",
+    "Problem", "Result", "SolverOptions", "TimeGrid", "load_config", "parse_config", "read_result",
+    "solve", "solve_many", "write_result",
     "__version__",
 ]

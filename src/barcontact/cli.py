@@ -42,17 +42,23 @@ def build_parser() -> argparse.ArgumentParser:
         description=(
             "Solve the problem described by CONFIG (TOML; see examples/ and docs/config.md) "
             "and write OUTDIR/summary.json (max_penetration, tip_deflection, n_stick, "
-            "n_slip, n_separated, newton_iterations, converged, solve_time_s, bisections) "
-            "and OUTDIR/contact.csv (one row per bottom node at the final step: "
-            "x,w,u,gap,penetration,pressure,traction,status). Exit code 2 on bad input, "
-            "3 if a step does not converge."))
+            "n_slip, n_separated, newton_iterations, converged, solve_time_s, bisections), "
+            "OUTDIR/contact.csv (one row per bottom node at the final step: "
+            "x,w,u,gap,penetration,pressure,traction,status), OUTDIR/results.h5 (the whole "
+            "history, written step by step; docs/results-format.md) and OUTDIR/results.xdmf "
+            "(open it in ParaView). Exit code 2 on bad input, 3 if a step does not converge "
+            "(the completed steps stay in results.h5)."))
     run.add_argument("config", type=Path, help="TOML config file")
     run.add_argument("-o", "--output", type=Path, required=True, metavar="OUTDIR",
                      help="output directory (must not exist unless --overwrite)")
     run.add_argument("--overwrite", action="store_true", help="replace an existing OUTDIR")
-    run.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
+    run.add_argument("--resume", action="store_true",
+                     help="continue the run in OUTDIR from its last completed step (the "
+                          "config must be the one that run used)")
+    run.add_argument("-q", "--quiet", action="store_true",
+                     help="print nothing on success and no progress bar")
     run.add_argument("-v", "--verbose", action="count", default=0,
-                     help="log the Newton iterations (-v) on stderr")
+                     help="log each step (-v) and more (-vv) on stderr")
     run.set_defaults(handler=cmd_run)
     import importlib
 
@@ -62,48 +68,235 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 #: Modules that add their own subcommand; each defines ``register(subparsers)``.
-_COMMAND_MODULES = ("paper", "plotcmd")
+_COMMAND_MODULES = ("paper", "plotcmd", "sweep", "study")
+
+
+def check_outdir(path: Path, overwrite: bool) -> None:
+    """Refuse an existing OUTDIR unless overwrite, without touching anything."""
+    if path.exists() and not overwrite:
+        raise UsageError(f"output: {path} exists; use --overwrite to replace it "
+                         f"(or --resume to continue its run)")
 
 
 def prepare_outdir(path: Path, overwrite: bool) -> None:
     """Refuse an existing OUTDIR unless overwrite; called only after input validation."""
-    if path.exists():
-        if not overwrite:
-            raise UsageError(f"output: {path} exists; use --overwrite to replace it")
-        if path.is_dir():
-            shutil.rmtree(path)
-        else:
-            path.unlink()
-    path.mkdir(parents=True)
+    check_outdir(path, overwrite)
+    try:
+        if path.exists():
+            if path.is_dir():
+                shutil.rmtree(path)
+            else:
+                path.unlink()
+        path.mkdir(parents=True)
+    except OSError as exc:
+        raise UsageError(f"output: cannot create {path} ({exc.strerror})") from None
+
+
+class Progress:
+    """A one-line progress bar per time step on stderr (``\r``-redrawn), or one line per
+    step when ``lines`` (so that log records do not overwrite it)."""
+
+    def __init__(self, total: int, stream, lines: bool = False, width: int = 28):
+        self.total, self.stream, self.lines, self.width = total, stream, lines, width
+
+    def update(self, rec) -> None:
+        done = rec.step / self.total
+        bar = "#" * int(round(done * self.width))
+        text = (f"step {rec.step:>{len(str(self.total))}}/{self.total} "
+                f"[{bar:<{self.width}}] t = {rec.time:.4g} s, "
+                f"{rec.newton.iterations} Newton iterations")
+        self.stream.write(text + "\n" if self.lines else "\r\x1b[K" + text)
+        self.stream.flush()
+
+    def close(self) -> None:
+        if not self.lines:
+            self.stream.write("\n")
+            self.stream.flush()
 
 
 def cmd_run(args) -> int:
-    from .config import load_config
-    from .kkt import coulomb_residuals
-    from .results import write_contact_csv, write_summary
-    from .stepping import run
+    import time
 
-    problem = load_config(args.config)
-    prepare_outdir(args.output, args.overwrite)
-    result = run(problem)
-    write_summary(result, args.output / "summary.json")
-    if result.steps:
-        write_contact_csv(result, args.output / "contact.csv")
+    from .config import parse_config_text, read_config_text
+    from .h5io import H5_NAME, ResultsFileError, ResultsWriter, read_result
+    from .h5io import read_config_text as read_stored_config
+    from .kkt import coulomb_residuals
+    from .linalg import LinearSolverError
+    from .mesh import Grid
+    from .obstacles import gap
+    from .results import Result, write_contact_csv, write_summary
+    from .stepping import Discretization, run, state_from_result
+
+    log = logging.getLogger("barcontact.run")
+    text = read_config_text(args.config)
+    problem = parse_config_text(text, str(args.config))
+    out: Path = args.output
+    disc = None
+    start = None
+    if args.resume:
+        if args.overwrite:
+            raise UsageError("--resume and --overwrite exclude each other")
+        stored = _stored_run(out, problem, read_result, ResultsFileError)
+        acc = _restart_point(stored)
+        done = len(acc.steps)
+        if done:
+            disc = Discretization(problem)
+            X0 = state_from_result(disc, acc.records["u"][-1], acc.records["w"][-1],
+                                   acc.records["traction"][-1],
+                                   v=acc.records["v"][-1] if acc.records["v"] else None,
+                                   pressure=acc.records["pressure"][-1])
+            start = (acc.steps[-1], X0)
+        log.info("resuming %s after step %d of %d", out, done, problem.time.steps)
+        # Keep the config text of the run being continued (the problem is the same).
+        original = read_stored_config(out / H5_NAME)
+        writer = ResultsWriter.from_result(out, acc, text if original is None else original)
+    else:
+        prepare_outdir(out, args.overwrite)
+        grid = Grid(problem.geometry, problem.mesh)
+        g = gap(problem.obstacle, grid.x, problem.geometry.half_thickness)
+        acc = Result.empty(problem, grid, g)
+        writer = ResultsWriter(out, problem, acc.x, acc.y, acc.gap, text)
+    previous_time = acc.solve_time_s
+    io_before = writer.io_time_s
+
+    show_bar = not args.quiet and sys.stderr.isatty()
+    bar = Progress(problem.time.steps, sys.stderr, lines=args.verbose > 0) if show_bar else None
+    mark = [time.perf_counter()]
+
+    def on_step(rec):
+        # The step's own solve time ends here; the checkpoint write is I/O, kept out of it.
+        t_end = time.perf_counter()
+        acc.append(rec, rec.bisections or [])
+        writer.append(rec, t_end - mark[0])
+        if bar is not None:
+            bar.update(rec)
+        mark[0] = time.perf_counter()
+
+    io_start = writer.io_time_s
+    t_run = time.perf_counter()
+    try:
+        if start is not None and start[0] >= problem.time.steps:
+            result = Result.empty(problem, disc.grid, disc.g_all)
+            result.final_state = start[1]
+        else:
+            result = run(problem, on_step=on_step, start=start, discretization=disc)
+    except (LinearSolverError, ArithmeticError) as exc:
+        # A numerical breakdown (singular matrix, overflow on extreme input) is reported
+        # like a Newton failure; the completed steps are in results.h5 already.
+        log.debug("numerical failure", exc_info=True)
+        n = (acc.steps[-1] if acc.steps else 0) + 1
+        result = Result.empty(problem, Grid(problem.geometry, problem.mesh), acc.gap)
+        result.converged, result.failed_step = False, n
+        what = "linear solver failed" if isinstance(exc, LinearSolverError) else \
+            f"numerical failure ({type(exc).__name__})"
+        result.message = f"step {n}: {what}: {exc}"
+        result.solve_time_s = time.perf_counter() - t_run
+        result.final_state = None
+    finally:
+        if bar is not None:
+            bar.close()
+    io_run = writer.io_time_s - io_start
+    acc.converged, acc.failed_step = result.converged, result.failed_step
+    acc.message, acc.last_residuals = result.message, list(result.last_residuals)
+    if result.failed_step is not None:
+        acc.bisections.extend(b for b in result.bisections if b["step"] == result.failed_step)
+    if result.final_state is not None:
+        acc.final_state = result.final_state
+    acc.solve_time_s = previous_time + max(result.solve_time_s - io_run, 0.0)
+    writer.finish(acc)
+    write_summary(acc, out / "summary.json")
+    if acc.steps:
+        write_contact_csv(acc, out / "contact.csv")
+    log.info("checkpoint I/O %.3f s (not counted in solve_time_s)",
+             writer.io_time_s - io_before)
     if not args.quiet:
-        s = result.summary()
-        if result.steps:
-            kkt = coulomb_residuals(result)
+        s = acc.summary()
+        if acc.steps:
+            kkt = coulomb_residuals(acc)
             print(f"steps {s['steps_completed']}/{s['steps']}  max_penetration "
                   f"{s['max_penetration']:.6g} m  tip_deflection {s['tip_deflection']:.6g} m  "
                   f"stick/slip/separated {s['n_stick']}/{s['n_slip']}/{s['n_separated']}")
             print(f"Newton iterations {s['newton_iterations']}  worst relative residual "
                   f"{s['max_relative_residual']:.2e}  worst Coulomb residual {kkt['worst']:.2e}  "
                   f"bisections {len(s['bisections'])}  solve {s['solve_time_s']:.3f} s")
-        print(f"wrote {args.output}/summary.json, contact.csv")
-    if not result.converged:
-        print(f"barcontact: not converged: {result.message}", file=sys.stderr)
+        csv_note = "contact.csv, " if acc.steps else ""
+        print(f"wrote {out}/summary.json, {csv_note}{H5_NAME}, results.xdmf")
+    if not acc.converged:
+        print(f"barcontact: not converged: {acc.message}", file=sys.stderr)
         return EXIT_NO_CONVERGENCE
     return EXIT_OK
+
+
+def _stored_run(out: Path, problem, read_result, ResultsFileError):
+    """The Result stored in OUTDIR/results.h5, checked against the config (--resume)."""
+    from .h5io import H5_NAME, problem_to_dict
+
+    h5 = out / H5_NAME
+    if not h5.is_file():
+        raise UsageError(f"resume: {h5} not found; nothing to resume (run without --resume)")
+    try:
+        stored = read_result(h5)
+    except (ResultsFileError, OSError, KeyError) as exc:
+        raise UsageError(f"resume: cannot read {h5}: {exc}") from None
+    old, new = problem_to_dict(stored.problem), problem_to_dict(problem)
+    changed = [f"{sec}.{k}" for sec in new for k in (new[sec] if isinstance(new[sec], dict) else {})
+               if not isinstance(old.get(sec), dict) or old[sec].get(k) != new[sec][k]]
+    if changed or old != new:
+        shown = ", ".join(
+            f"{key} {old.get(key.split('.')[0], {}).get(key.split('.')[1])!r} -> "
+            f"{new[key.split('.')[0]][key.split('.')[1]]!r}" for key in changed[:3])
+        more = f" and {len(changed) - 3} more" if len(changed) > 3 else ""
+        raise UsageError(f"resume: the config differs from the run in {h5} ({shown}{more}); "
+                         f"use the same config, or --overwrite to start again")
+    steps = list(stored.steps)
+    if steps != list(range(1, len(steps) + 1)):
+        raise UsageError(f"resume: {h5} holds steps {steps}, not 1..k; cannot continue it")
+    from . import __version__
+    import h5py
+
+    with h5py.File(h5, "r") as f:
+        written_by = str(f.attrs.get("barcontact_version", "?"))
+    if written_by != __version__:
+        logging.getLogger("barcontact.run").warning(
+            "resume: %s was written by barcontact %s, this is %s; the continued steps may "
+            "differ from an uninterrupted run", h5, written_by, __version__)
+    return stored
+
+
+def _restart_point(stored):
+    """The stored Result reduced to its completed steps, as if the run were still going."""
+    stored.converged, stored.failed_step, stored.message = True, None, ""
+    stored.last_residuals = []
+    done = set(stored.steps)
+    stored.bisections = [b for b in stored.bisections if b["step"] in done]
+    stored.final_state = None
+    return stored
+
+
+class _CliLogging:
+    """Log records of barcontact.* to the current stderr while a command runs: warnings,
+    -v info, -vv debug.  The handler lives on the package logger and is removed on exit,
+    so that main() can be called repeatedly in one process (tests, notebooks) and leaves
+    the logging of an embedding application as it found it."""
+
+    def __init__(self, verbose: int):
+        self.verbose = verbose
+
+    def __enter__(self):
+        self.logger = logging.getLogger("barcontact")
+        self.saved = (self.logger.level, self.logger.propagate)
+        self.handler = logging.StreamHandler(sys.stderr)
+        self.handler.setFormatter(logging.Formatter("%(levelname)s %(name)s: %(message)s"))
+        self.logger.addHandler(self.handler)
+        self.logger.setLevel(logging.WARNING - 10 * min(self.verbose, 2))
+        self.logger.propagate = False
+        return self
+
+    def __exit__(self, *exc):
+        self.logger.removeHandler(self.handler)
+        self.logger.setLevel(self.saved[0])
+        self.logger.propagate = self.saved[1]
+        return False
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -114,13 +307,12 @@ def main(argv: list[str] | None = None) -> int:
     if args.command is None:
         parser.print_help()
         return EXIT_INPUT
-    logging.basicConfig(
-        level=logging.WARNING - 10 * min(getattr(args, "verbose", 0), 2),
-        format="%(levelname)s %(name)s: %(message)s", stream=sys.stderr)
     try:
-        return args.handler(args)
+        with _CliLogging(getattr(args, "verbose", 0)):
+            return args.handler(args)
     except (ConfigError, UsageError) as exc:
-        print(f"barcontact: error: {exc}", file=sys.stderr)
+        # one line, always: a message can quote a multi-line value
+        print(f"barcontact: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return EXIT_INPUT
     except KeyboardInterrupt:
         print("barcontact: interrupted", file=sys.stderr)

@@ -134,6 +134,13 @@ def record_step(disc: Discretization, n: int, t: float, X: np.ndarray,
     )
 
 
+def uses_fast_path(disc: Discretization) -> bool:
+    """The condensed fast path serves ``linear = "direct"`` for the bar model with a
+    penalty law; its fast diagonalisation is the bar's, and Signorini adds unknowns."""
+    return (disc.problem.solver.linear == "direct" and disc.model.kind == "bar"
+            and not disc.signorini)
+
+
 def make_step_solver(disc: Discretization, shared=None):
     """The step solver of ``problem.solver.linear``: ``direct`` is the condensed fast
     path (docs/solver.md); ``plain`` and ``cgs-ilu`` run the full Newton on the assembled
@@ -145,7 +152,7 @@ def make_step_solver(disc: Discretization, shared=None):
         linear = "plain" if opts.linear == "direct" else opts.linear
         return SignoriniStepSolver(disc.K, disc.line, make_solver(linear), opts.tolerance,
                                    opts.max_iterations)
-    if opts.linear == "direct" and disc.model.kind == "bar":
+    if uses_fast_path(disc):
         return FastPath(disc, opts, shared if shared is not None else disc.fast_shared)
     # The fast path's fast diagonalisation is the bar's; plane strain uses sparse LU.
     linear = "plain" if opts.linear == "direct" else opts.linear

@@ -46,6 +46,7 @@ import numpy as np
 
 from .config import SCHEMA, ConfigError, parse_config, read_toml
 from .problem import Problem
+from .many import solve_many
 from .results import Result, atomic_write_text, write_contact_csv, write_summary
 
 log = logging.getLogger(__name__)
@@ -63,46 +64,6 @@ CONFIG_KEYS = tuple(f"{sec}.{key}" for sec, fields in SCHEMA.items() for key in 
 METRIC_COLUMNS = ("max_penetration", "tip_deflection", "n_stick", "n_slip", "n_separated",
                   "total_contact_force", "newton_iterations", "converged", "solve_time_s",
                   "status", "message")
-
-
-# =====================================================================  solve_many
-# (issue 4: written by the solver work; kept here because barcontact/__init__.py imports
-# it from this module.)
-def solve_many(problem: Problem, overrides: Iterable[Mapping[str, object]]) -> list[Result]:
-    """Solve ``problem`` once per override and return the Results in the same order.
-
-    Runs that share geometry, material and mesh share the whole fast-path set-up: the
-    fast-diagonalised operator, the dense Schur complement S on the contact line and its
-    Cholesky factor (the Newton matrix of every step that starts with all nodes
-    separated).  Only the Newton iterations themselves are paid per run.
-
-    overrides: dicts of dotted keys, as for :meth:`Problem.with_values`, e.g.
-    ``[{"contact.stiffness": 1e3, "friction.coefficient": 0.2}, ...]``; an empty dict
-    solves ``problem`` itself.  Each Result equals ``barcontact.solve`` of the
-    overridden problem; its ``solve_time_s`` counts that run only (the shared set-up is
-    counted in the first run that needs it).
-
-    >>> import barcontact as bc
-    >>> p = bc.Problem(mesh=bc.Mesh(16, 2))
-    >>> rs = bc.solve_many(p, [{"friction.coefficient": mu} for mu in (0.0, 0.4)])
-    >>> [r.converged for r in rs]
-    [True, True]
-    """
-    from .condensed import FastShared
-    from .stepping import Discretization, run
-
-    shared: dict[tuple, FastShared] = {}
-    results = []
-    for ov in overrides:
-        prob = problem.with_values(**dict(ov)) if ov else problem
-        disc = Discretization(prob)
-        if prob.solver.linear == "direct":
-            key = FastShared.key_of(prob)
-            if key not in shared:
-                shared[key] = FastShared.build(disc)
-            disc.fast_shared = shared[key]
-        results.append(run(prob, discretization=disc))
-    return results
 
 
 # =====================================================================  run list
@@ -418,27 +379,15 @@ def write_run_files(result, run_dir: Path, config_text: str | None = None) -> No
     results.xdmf (when h5io/h5py are available), then summary.json last: its presence
     marks the run directory complete.  config_text (the run's merged config) is stored in
     results.h5 and as config.toml, so ``barcontact run runs/<id>/config.toml`` repeats it.
-
-    TODO(lead): cli.cmd_run writes its files inline; once it has a shared writer for a
-    finished Result, call it here instead.
     """
+    from .h5io import write_outputs
+
     if run_dir.exists():
         shutil.rmtree(run_dir)
     run_dir.mkdir(parents=True)
     if config_text is not None:
         atomic_write_text(run_dir / "config.toml", config_text)
-    if result.steps:
-        write_contact_csv(result, run_dir / "contact.csv")
-    try:
-        from .h5io import H5_NAME, XDMF_NAME, write_result, write_xdmf
-    except ImportError:  # h5py missing: the plain-text files only
-        pass
-    else:
-        write_result(result, run_dir / H5_NAME, config_text)
-        write_xdmf(run_dir / XDMF_NAME, H5_NAME, result.problem.mesh.nx,
-                   result.problem.mesh.ny,
-                   [(int(n), float(t)) for n, t in zip(result.steps, result.times)])
-    write_summary(result, run_dir / "summary.json")
+    write_outputs(result, run_dir, config_text)
 
 
 def contact_weights(problem: Problem) -> np.ndarray:

@@ -1,0 +1,45 @@
+"""``solve_many``: several runs that share one discretisation set-up (issue 4)."""
+
+from __future__ import annotations
+
+from typing import Iterable, Mapping
+
+from .problem import Problem
+from .results import Result
+
+
+def solve_many(problem: Problem, overrides: Iterable[Mapping[str, object]]) -> list[Result]:
+    """Solve ``problem`` once per override and return the Results in the same order.
+
+    Runs that share geometry, material and mesh share the whole fast-path set-up: the
+    fast-diagonalised operator, the dense Schur complement S on the contact line and its
+    Cholesky factor (the Newton matrix of every step that starts with all nodes
+    separated).  Only the Newton iterations themselves are paid per run.
+
+    overrides: dicts of dotted keys, as for :meth:`Problem.with_values`, e.g.
+    ``[{"contact.stiffness": 1e3, "friction.coefficient": 0.2}, ...]``; an empty dict
+    solves ``problem`` itself.  Each Result equals ``barcontact.solve`` of the
+    overridden problem; its ``solve_time_s`` counts that run only (the shared set-up is
+    counted in the first run that needs it).
+
+    >>> import barcontact as bc
+    >>> p = bc.Problem(mesh=bc.Mesh(16, 2))
+    >>> rs = bc.solve_many(p, [{"friction.coefficient": mu} for mu in (0.0, 0.4)])
+    >>> [r.converged for r in rs]
+    [True, True]
+    """
+    from .condensed import FastShared
+    from .stepping import Discretization, run, uses_fast_path
+
+    shared: dict[tuple, FastShared] = {}
+    results = []
+    for ov in overrides:
+        prob = problem.with_values(**dict(ov)) if ov else problem
+        disc = Discretization(prob)
+        if uses_fast_path(disc):
+            key = FastShared.key_of(prob)
+            if key not in shared:
+                shared[key] = FastShared.build(disc)
+            disc.fast_shared = shared[key]
+        results.append(run(prob, discretization=disc))
+    return results

@@ -1,0 +1,19 @@
+"""The Examples in the package's docstrings run (DESIGN.md: documented examples are tested)."""
+
+import doctest
+import importlib
+import pkgutil
+
+import pytest
+
+import barcontact
+
+MODULES = sorted(m.name for m in pkgutil.iter_modules(barcontact.__path__, "barcontact.")
+                 if m.name != "barcontact.__main__")
+
+
+@pytest.mark.parametrize("name", ["barcontact", *MODULES])
+def test_docstring_examples(name):
+    module = importlib.import_module(name)
+    failed, _ = doctest.testmod(module, optionflags=doctest.ELLIPSIS)
+    assert failed == 0
