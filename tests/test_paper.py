@@ -22,6 +22,7 @@ EXPECTED = (
     [f"fig{n}.png" for n in range(5, 11)]
     + [f"fig{n}-distributed.png" for n in range(5, 11)]
     + ["table1.csv", "table1.md", "penetration-vs-stiffness.png", "limit-study.png",
+       "limit-signorini.png", "pressure-profiles.png",
        "history-planar.png", "history-circular.png", "cases.csv", "contact.csv", "report.md"]
 )
 
@@ -190,6 +191,101 @@ def test_constant_history_freezes_after_the_first_step(cases):
         assert its[0] > 0 and all(v == 0 for v in its[1:]), c["case"]
 
 
+# ------------------------------------------------------------------------- Signorini
+def test_signorini_cases_are_solved_once_and_do_not_penetrate(run, cases, contact):
+    sig = [c for c in cases if c["law"] == "signorini"]
+    assert sorted(c["obstacle"] for c in sig) == ["circular", "planar"]
+    for c in sig:
+        assert c["converged"] == "True", c["case"]
+        assert float(c["max_penetration"]) <= 1e-12 * 0.05, c["case"]
+        assert float(c["stiffness"]) == float("inf")
+    for obs in ("planar", "circular"):
+        rows = contact[(obs, "signorini", float("inf"), 0.4, "ramp")]
+        assert len(rows) == paper.QUICK_MESH[0] + 1
+        assert max(float(r["penetration"]) for r in rows) <= 1e-12 * 0.05
+        assert min(float(r["pressure"]) for r in rows) >= 0.0
+        assert any(float(r["pressure"]) > 0 for r in rows)
+    text = (run[0] / "report.md").read_text()
+    assert "### Against the rigid (Signorini) limit" in text
+    assert "(limit-signorini.png)" in text and "(pressure-profiles.png)" in text
+    assert "| λ_nc → ∞ rate, against the rigid (Signorini) solution | O(1/λ_nc): yes |" in text
+
+
+def _fit(lam, err):
+    return float(np.polyfit(np.log10(lam), np.log10(err), 1)[0])
+
+
+@pytest.mark.parametrize("law", ["distributed", "nodal"])
+def test_rate_against_signorini_from_contact_csv(contact, law):
+    """Independent of paper.py's analysis: from contact.csv alone, the bottom-fibre
+    displacement (u, w) and the nodal contact force c_i p_i of the law at λ_nc = 1e6,
+    1e7, 1e8 approach the Signorini ones like 1/λ_nc."""
+    lam = np.array([1e6, 1e7, 1e8])
+    nx = paper.QUICK_MESH[0]
+    omega = np.full(nx + 1, 1.0 / nx)
+    omega[[0, -1]] /= 2
+    weights = {"nodal": np.ones(nx + 1), "distributed": omega, "signorini": omega}
+    for obs in ("planar", "circular"):
+        def fields(lw, s):
+            rows = contact[(obs, lw, s, 0.4, "ramp")]
+            d = np.array([[float(r["u_bottom"]), float(r["w"])] for r in rows]).ravel()
+            return d, weights[lw] * np.array([float(r["pressure"]) for r in rows])
+
+        d_s, f_s = fields("signorini", float("inf"))
+        err_d, err_f = [], []
+        for s in lam:
+            d, f = fields(law, s)
+            err_d.append(np.linalg.norm(d - d_s) / np.linalg.norm(d_s))
+            err_f.append(np.linalg.norm(f - f_s) / np.linalg.norm(f_s))
+        assert -1.3 <= _fit(lam, err_d) <= -0.7, (obs, law, err_d)
+        assert -1.3 <= _fit(lam, err_f) <= -0.7, (obs, law, err_f)
+
+
+def test_signorini_study_measures_first_order():
+    """paper.signorini_study itself, on the quick mesh (planar; 19 solves, ~1 s)."""
+    import barcontact
+
+    obs = "planar"
+    sig = paper.signorini_case(obs)
+    base = paper.Case(obs, "nodal", 1.0)
+    cs = [paper.Case(obs, law, s) for law in paper.LAWS for s in paper.LIMIT_STIFFNESS]
+    pb = base.problem(paper.QUICK_MESH)
+    rs = barcontact.solve_many(pb, [paper._problem_diff(pb, c.problem(paper.QUICK_MESH))
+                                    for c in cs])
+    results = dict(zip(cs, rs))
+    results[sig] = barcontact.solve(sig.problem(paper.QUICK_MESH))
+    assert all(r.converged for r in results.values())
+    st = paper.signorini_study(results, obs)
+    assert st["max_penetration"] <= st["penetration_bound"]
+    for law in paper.LAWS:
+        e = st["laws"][law]
+        assert e["n_fit"] >= 2 and e["fit_hi"] == 1e8 and e["fit_lo"] >= 1e3, (law, e)
+        assert not e["fallback"]
+        assert bool(np.all(e["same"][paper.LIMIT_STIFFNESS.index(e["fit_lo"]):]))
+        for k in ("slope_d_l2", "slope_f_l2", "slope_d_inf", "slope_f_inf"):
+            assert -1.3 <= e[k] <= -0.7, (law, k, e[k])
+        # the differences fall monotonically over the whole range of λ_nc
+        assert np.all(np.diff(e["d_l2"]) < 0), (law, e["d_l2"])
+    # the nodal contact forces: c_i = 1 (nodal) against ω_i p (Signorini) add up to the same
+    f_s = paper.contact_force(results[sig])
+    f_n = paper.contact_force(results[paper.Case(obs, "nodal", 1e8)])
+    assert np.sum(f_n) == pytest.approx(np.sum(f_s), rel=1e-5)
+
+
+def test_asymptotic_range_is_taken_from_the_data():
+    lam = np.array(paper.LIMIT_STIFFNESS)
+    # straight (slope −1) from 1e4 on, bent before
+    err = np.where(lam >= 1e4, 1.0 / lam, 1e-4 * (1e4 / lam) ** 0.3)
+    same = lam >= 1e2
+    assert paper._asymptotic_range(lam, same, [err]) == (1e4, 1e8, False)
+    # the status decides when it is found later than the straight part
+    same = lam >= 1e6
+    assert paper._asymptotic_range(lam, same, [err]) == (1e6, 1e8, False)
+    # a status never found: the two largest, flagged
+    same = np.zeros(lam.size, bool)
+    assert paper._asymptotic_range(lam, same, [err]) == (1e7, 1e8, True)
+
+
 # ------------------------------------------------------------------------- images
 def test_every_png_is_non_trivial(run):
     from matplotlib import image
@@ -247,6 +343,14 @@ def test_each_case_is_solved_once():
     distinct = paper.distinct_cases(uses)
     assert len(distinct) == len(set(distinct))
     assert sum(len(v) for v in uses.values()) > len(distinct)
+    for obs in ("planar", "circular"):
+        sig = paper.signorini_case(obs)
+        assert distinct.count(sig) == 1 and sig in uses[f"signorini-{obs}"]
+        assert sig.problem(paper.QUICK_MESH).contact.law == "signorini"
+        # every λ_nc of the limit study, both laws, is also one solve
+        for law in paper.LAWS:
+            for s in paper.LIMIT_STIFFNESS:
+                assert distinct.count(paper.Case(obs, law, s)) == 1
     fig5 = paper.Case("planar", paper.PRIMARY_LAW, 100.0, 0.4)
     assert fig5 in uses["table1"] and fig5 in uses["limit-planar"]
     assert fig5 in uses[f"fig5-{paper.PRIMARY_LAW}"]
@@ -271,3 +375,7 @@ def test_chunks_cover_every_case_once(monkeypatch):
     assert 1 < len(chunks) <= 6
     flat = [c for ch in chunks for c in ch]
     assert sorted(flat) == sorted(cases) and len(flat) == len(set(flat))
+    # the rigid cases (no fast path to share) are tasks of their own, submitted first
+    rigid = [ch for ch in chunks if any(c.law == paper.SIGNORINI for c in ch)]
+    assert len(rigid) == 2 and all(len(ch) == 1 for ch in rigid)
+    assert chunks[:2] == rigid

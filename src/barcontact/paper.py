@@ -435,16 +435,31 @@ def _rel(a, b, ord=None) -> float:
     return float(np.linalg.norm(a - b, ord) / np.linalg.norm(b, ord))
 
 
-def _asymptotic_range(lam, same):
-    """The fit range: the trailing run of λ values (up to the largest) whose status at
-    t = T (separated / stick / slip, every node) equals the Signorini one.  Falls back to
-    the two largest λ when that run has fewer than two points.  (lo, hi, fallback)."""
-    k = len(lam)
-    while k > 0 and same[k - 1]:
-        k -= 1
-    fallback = len(lam) - k < 2
-    if fallback:
-        k = len(lam) - 2
+#: Tolerance on the local slope (per decade) that defines the asymptotic range.
+SLOPE_TOLERANCE = 0.1
+
+
+def local_slopes(lam, err) -> np.ndarray:
+    """log₁₀(e_{k+1}/e_k) / log₁₀(λ_{k+1}/λ_k): the slope of each interval (decade)."""
+    lam, err = np.log10(np.asarray(lam)), np.log10(np.asarray(err))
+    return np.diff(err) / np.diff(lam)
+
+
+def _asymptotic_range(lam, same, errs, tol: float = SLOPE_TOLERANCE):
+    """The fit range, from the data: the trailing run of λ values (up to the largest)
+    (a) whose status at t = T (separated / stick / slip, every node) equals the Signorini
+    one and (b) over which the log-log curves of every error in ``errs`` are straight:
+    each interval's slope within ``tol`` of the slope of the last interval.  Nothing is
+    assumed about the value of the slope.  When even the last interval fails (a), the two
+    largest λ are used and flagged.  Returns (lo, hi, fallback)."""
+    n = len(lam)
+    slopes = [local_slopes(lam, e) for e in errs]
+    fallback = not (same[-1] and same[-2])
+    k = n - 2
+    if not fallback:
+        while (k > 0 and same[k - 1]
+               and all(abs(s[k - 1] - s[-1]) <= tol for s in slopes)):
+            k -= 1
     return float(lam[k]), float(lam[-1]), fallback
 
 
@@ -474,7 +489,9 @@ def signorini_study(results: dict, obstacle: str) -> dict:
             "n_diff": np.array([int(np.count_nonzero(final(r, "status") != st_s))
                                 for r in rs]),
         }
-        lo, hi, fb = _asymptotic_range(lam, e["same"])
+        e["local_d_l2"] = local_slopes(lam, e["d_l2"])
+        e["local_f_l2"] = local_slopes(lam, e["f_l2"])
+        lo, hi, fb = _asymptotic_range(lam, e["same"], [e["d_l2"], e["f_l2"]])
         e.update(fit_lo=lo, fit_hi=hi, fallback=fb,
                  n_fit=int(np.count_nonzero((lam >= lo) & (lam <= hi))))
         for k in ("d_l2", "d_inf", "f_l2", "f_inf"):
@@ -681,7 +698,7 @@ def draw_signorini(studies: dict, path: Path, dpi: int = DPI) -> None:
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7)
     fig.suptitle(f"Normal compliance against the rigid (Signorini) limit, μ = {MU:g}, "
-                 f"t = T; filled: fit range (status identical to Signorini's)", fontsize=11)
+                 f"t = T; filled: the fitted, asymptotic range", fontsize=11)
     fig.savefig(path, dpi=dpi)
 
 
@@ -698,10 +715,12 @@ def draw_profiles(profiles: dict, path: Path, dpi: int = DPI) -> None:
         for j, law in enumerate(LAWS):
             ax = axes[i, j]
             x, f_s, curves = profiles[(obs, law)]
+            # Signorini underneath, as a wide grey band with its nodes marked.
+            ax.plot(x, f_s, "-", color="0.72", lw=4.0, zorder=1)
+            ax.plot(x, f_s, "k.", ms=3.5, zorder=3, label="Signorini (rigid)")
             for k, (s, f) in enumerate(curves):
                 ax.plot(x, f, "-", color=cmap(0.85 * k / max(len(curves) - 1, 1)), lw=1.2,
-                        label=f"{law}, λ_nc = {s:g}")
-            ax.plot(x, f_s, "k.-", lw=0.8, ms=3, label="Signorini (rigid)")
+                        zorder=2, label=f"{law}, λ_nc = {s:g}")
             ax.set_xlabel("x (m)")
             ax.set_ylabel("nodal contact force c_i p_i (N/m)")
             ax.set_title(f"{obs} obstacle, {law} law against Signorini", fontsize=10)
@@ -878,10 +897,25 @@ def signorini_section(ctx: dict) -> list[str]:
                         f"{e['f_inf'][k]:.3g} | {e['n_diff'][k]} |")
             add(row)
         add("")
-    add("Rates: least-squares slope of log₁₀(difference) against log₁₀ λ_nc over the "
-        "asymptotic range, taken from the data as the trailing λ_nc values (up to 1e8) at "
-        "which every node's status at t = T equals the Signorini one — the contact and "
-        "stick zones of the limit are found; below it they still move with λ_nc.")
+    add("Local slope of each decade, log₁₀(e(10λ)/e(λ)), for e = ‖d − d_S‖₂/‖d_S‖₂ "
+        "and ‖f − f_S‖₂/‖f_S‖₂:")
+    add("")
+    series = [(o, law) for o in OBSTACLES for law in LAWS]
+    add("| decade | " + " | ".join(f"{o} {law} d | f" for o, law in series) + " |")
+    add("|---|" + "---:|---:|" * len(series))
+    for k in range(len(LIMIT_STIFFNESS) - 1):
+        add(f"| {LIMIT_STIFFNESS[k]:g} → {LIMIT_STIFFNESS[k + 1]:g} | " + " | ".join(
+            f"{studies[o]['laws'][law]['local_d_l2'][k]:.3f} | "
+            f"{studies[o]['laws'][law]['local_f_l2'][k]:.3f}" for o, law in series) + " |")
+    add("")
+    add(f"Rates: least-squares slope of log₁₀(difference) against log₁₀ λ_nc over the "
+        f"asymptotic range, which is taken from the data, not assumed: the trailing λ_nc "
+        f"values (up to 1e8) at which (a) every node's status at t = T equals the Signorini "
+        f"one (the contact and stick zones of the limit are found) and (b) the local slopes "
+        f"of both d and f stay within {SLOPE_TOLERANCE:g} of the slope of the last decade "
+        f"(the log-log curve is straight there). Below that range either the status still "
+        f"differs from the Signorini one (the 'status ≠' columns) or the curves still bend "
+        f"(the local slopes).")
     add("")
     slopes = []
     for obs in OBSTACLES:
@@ -890,13 +924,21 @@ def signorini_section(ctx: dict) -> list[str]:
             slopes += [e["slope_d_l2"], e["slope_f_l2"]]
             add(f"- {obs}, {law}: fitted on λ_nc ∈ [{e['fit_lo']:g}, {e['fit_hi']:g}] "
                 f"({e['n_fit']} values"
-                + (", fewer than two with the Signorini status: the two largest used" if
-                   e["fallback"] else "") +
+                + (", status NOT yet the Signorini one at the two largest λ_nc: those two "
+                   "used anyway" if e["fallback"] else "") +
                 f"): ‖d − d_S‖ ∝ λ^{e['slope_d_l2']:.2f} (ℓ∞ λ^{e['slope_d_inf']:.2f}), "
                 f"‖f − f_S‖ ∝ λ^{e['slope_f_l2']:.2f} (ℓ∞ λ^{e['slope_f_inf']:.2f}); last "
                 f"decade alone: {e['last_d_l2']:.3f} (d), {e['last_f_l2']:.3f} (f); "
                 f"difference × λ_nc at 1e8: {e['C_d_l2']:.3g} (d), {e['C_f_l2']:.3g} (f).")
     add("")
+    short = [f"{o}/{law}" for o in OBSTACLES for law in LAWS
+             if studies[o]["laws"][law]["n_fit"] <= 2]
+    if short:
+        add(f"On this mesh only the last decade ({LIMIT_STIFFNESS[-2]:g} → "
+            f"{LIMIT_STIFFNESS[-1]:g}) is in the asymptotic range for "
+            f"{', '.join(short)}, so those rates rest on one decade; the local slopes above "
+            f"show how the curves bend towards them.")
+        add("")
     lo, hi = min(slopes), max(slopes)
     all_first = all(_first_order(v) for v in slopes)
     add(f"All eight fitted ℓ2 rates lie in [{lo:.2f}, {hi:.2f}]: "
@@ -909,8 +951,10 @@ def signorini_section(ctx: dict) -> list[str]:
         f"(difference × λ_nc at 1e8, d) of the {OTHER_LAW} law are "
         + " and ".join(f"{v:.3g}" for v in ratios)
         + f" times those of the {PRIMARY_LAW} law (planar, circular), against "
-          f"1/h_x = {1 / hx:g}: the {OTHER_LAW} law at λ_nc acts like the {PRIMARY_LAW} "
-          f"law at λ_nc·ω_i (ω_i = h_x inside).")
+          f"1/h_x = {1 / hx:g}"
+        + (f": consistent with the {OTHER_LAW} law at λ_nc acting like the {PRIMARY_LAW} "
+           f"law at λ_nc·ω_i (ω_i = h_x inside)." if all(abs(v * hx - 1) < 0.2 for v in ratios)
+           else f": not the factor 1/h_x that λ_nc·ω_i (ω_i = h_x inside) alone would give."))
     add("")
     lim = ctx["limit"]
     add("The λ_nc = 1e8 reference of the study above lies within "
@@ -922,8 +966,11 @@ def signorini_section(ctx: dict) -> list[str]:
         + " (f) of the Signorini solution (planar, circular), and the slopes measured "
           "against it there ("
         + ", ".join(f"{lim[o]['slope_u']:.2f}" for o in OBSTACLES)
-        + f" for d on [{FIT_RANGE[0]:g}, {FIT_RANGE[1]:g}]) agree with those against "
-          "Signorini ("
+        + f" for d on [{FIT_RANGE[0]:g}, {FIT_RANGE[1]:g}]) "
+        + ("agree, to 0.1, with" if all(
+            abs(lim[o]["slope_u"] - studies[o]["laws"][PRIMARY_LAW]["slope_d_l2"]) <= 0.1
+            for o in OBSTACLES) else "differ by more than 0.1 from")
+        + " those against Signorini ("
         + ", ".join(f"{studies[o]['laws'][PRIMARY_LAW]['slope_d_l2']:.2f}" for o in OBSTACLES)
         + ").")
     add("")
@@ -934,22 +981,25 @@ def signorini_section(ctx: dict) -> list[str]:
     add(f"Nodal contact forces f_i = c_i p_i at t = T, Signorini against λ_nc = "
         + ", ".join(f"{s:g}" for s in PROFILE_STIFFNESS) + " under each law:")
     add("")
+    add("| obstacle | solution | contact zone (m) | nodes in contact | max f_i (N/m) | at x (m) "
+        "| Σ f_i (N/m) | ‖f − f_S‖₂/‖f_S‖₂ |")
+    add("|---|---|---|---:|---:|---:|---:|---:|")
     for obs in OBSTACLES:
         st = studies[obs]
         zs = st["zones"]
-        items = []
+        add(f"| {obs} | Signorini | [{zs['x_first']:.3f}, {zs['x_last']:.3f}] | "
+            f"{zs['n_contact']} | {st['max_force']:.4g} | {st['x_max_force']:.3f} | "
+            f"{st['total_force']:.4g} | 0 |")
         for law in LAWS:
             for s in PROFILE_STIFFNESS:
                 r = R[Case(obs, law, s)]
                 f = contact_force(r)
                 z = zones(r)
                 k = LIMIT_STIFFNESS.index(s)
-                items.append(f"{law} {s:g}: zone [{z['x_first']:.3f}, {z['x_last']:.3f}] m, "
-                             f"max {f.max():.3g} N/m at x = {r.x[np.argmax(f)]:.3f} m, "
-                             f"‖f − f_S‖₂/‖f_S‖₂ = {st['laws'][law]['f_l2'][k]:.2g}")
-        add(f"- {obs}: Signorini zone [{zs['x_first']:.3f}, {zs['x_last']:.3f}] m, max "
-            f"{st['max_force']:.3g} N/m at x = {st['x_max_force']:.3f} m; "
-            + "; ".join(items) + ".")
+                add(f"| {obs} | {law}, λ_nc = {s:g} | [{z['x_first']:.3f}, "
+                    f"{z['x_last']:.3f}] | {z['n_contact']} | {f.max():.4g} | "
+                    f"{r.x[np.argmax(f)]:.3f} | {np.sum(f):.4g} | "
+                    f"{st['laws'][law]['f_l2'][k]:.2g} |")
     add("")
     return L
 
@@ -983,7 +1033,9 @@ def write_report(ctx: dict) -> str:
         f"u₀ = 0. Planar foundation Ψ = −0.1; circular foundation (x − 0.5)² + (y + 1)² = "
         f"0.9². Both normal-compliance readings of MODEL-NOTES.md are run: the **nodal** "
         f"law (λ_nc is a spring per contact node; used for fig5–fig10) and the "
-        f"**distributed** law (λ_nc multiplies a pressure; figures `figN-distributed.png`).")
+        f"**distributed** law (λ_nc multiplies a pressure; figures `figN-distributed.png`). "
+        f"The rigid-foundation (**Signorini**) problem is solved for each obstacle as the "
+        f"true λ_nc → ∞ limit of both (limit study).")
     add("")
     add(f"{len(R)} distinct cases were solved (each once, in {ctx['jobs']} worker "
         f"process{'es' if ctx['jobs'] > 1 else ''}): the last solve finished after "
@@ -1631,7 +1683,8 @@ def register(subparsers) -> None:
         description=(
             "Solve every case of Barboteu et al. (2017) Section 5 with the paper's data "
             "(128x24 mesh, T = 1.1 s, N = 11, f = -20, ramp), under both normal-compliance "
-            "laws, plus the lambda_nc -> infinity study up to 1e8 (against lambda_nc = 1e8 and against the rigid Signorini solution) and a constant-load run, "
+            "laws, plus the lambda_nc -> infinity study up to 1e8 (against lambda_nc = 1e8 "
+            "and against the rigid Signorini solution) and a constant-load run, "
             "and write OUTDIR/fig5.png..fig10.png (nodal law) and figN-distributed.png, "
             "table1.csv, table1.md, penetration-vs-stiffness.png, limit-study.png, "
             "limit-signorini.png, pressure-profiles.png (both laws against the rigid "
