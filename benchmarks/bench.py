@@ -274,7 +274,7 @@ def main(argv=None):
         md = render(data["rows"], data["sweeps"], data["fresh"], tuple(data["big"]),
                     data["floor_name"], (data["machine"][0], data["machine"][1]),
                     data["loads"], data["quick"], data.get("fresh_note"))
-        (args.docs / "performance.md").write_text(md)
+        (args.docs / "performance.md").write_text(with_sweeps(md, args.docs))
         plot(data["rows"], args.docs / "performance.png", data["floor_name"])
         print(md)
         return
@@ -329,12 +329,19 @@ def main(argv=None):
     print(md)
     if not args.no_write:
         args.docs.mkdir(exist_ok=True)
-        (args.docs / "performance.md").write_text(md)
+        (args.docs / "performance.md").write_text(with_sweeps(md, args.docs))
         plot(rows, args.docs / "performance.png", floor_name)
         (args.docs / "performance.json").write_text(json.dumps(
             {"rows": rows, "sweeps": sweeps, "fresh": fresh, "big": list(big),
              "floor_name": floor_name, "machine": list(mach), "loads": [load0, load1],
              "quick": args.quick}, indent=1, default=str))
+
+
+def with_sweeps(md: str, docs: Path) -> str:
+    """Append the ``## Sweeps`` section that benchmarks/sweep.py keeps in
+    docs/performance-sweeps.md, so that docs/performance.md holds both benchmarks."""
+    extra = docs / "performance-sweeps.md"
+    return md if not extra.exists() else md.rstrip() + "\n\n" + extra.read_text()
 
 
 def render(rows, sweeps, fresh, big, floor_name, mach, loads, quick, fresh_note=None):

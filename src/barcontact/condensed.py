@@ -36,10 +36,11 @@ from .linalg import LinearSolverError
 from .newton import EPS, ROUNDING, ContactLine, NewtonReport, StepSolver
 
 
-#: Dense systems up to this size run with one BLAS thread (docs/solver.md): measured on
-#: the 2-core benchmark machine, the thread hand-off cost more than it saved at every
-#: size of the paper meshes, so the limit is set above all of them.
-SMALL_DENSE = 1 << 30
+#: Dense systems up to this size run with one BLAS thread (_blas.py): below it the thread
+#: hand-off costs more than it saves (measured up to 1024×192, size 2049), above it the
+#: O(n³) factorisations dominate and two threads nearly halve them (2048×384: 25.5 s →
+#: 19.6 s for the paper run).
+SMALL_DENSE = 3000
 #: Condensed systems up to this size start every step from a fresh factorisation (see
 #: FastPath._solve).
 RESET_EVERY_STEP_MAX = 512
