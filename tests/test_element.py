@@ -68,7 +68,6 @@ def element_modes(a, b):
 
     Nodes: (0,0), (a,0), (a,b), (0,b); w nodes at x = 0, a.
     """
-    xn = np.array([0.0, a, a, 0.0])
     yn = np.array([0.0, 0.0, b, b])
     horizontal = np.r_[np.ones(4), 0.0, 0.0]
     vertical = np.r_[np.zeros(4), 1.0, 1.0]

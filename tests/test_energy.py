@@ -21,7 +21,7 @@ import scipy.optimize as so
 import barcontact as bc
 from barcontact.assembly import stiffness
 from barcontact.mesh import Grid
-from barcontact.problem import (Contact, Friction, Geometry, Load, Mesh, Obstacle, Problem,
+from barcontact.problem import (Contact, Friction, Load, Mesh, Obstacle, Problem,
                                 TimeGrid)
 
 PLANAR = Obstacle(kind="planar", level=-0.1)

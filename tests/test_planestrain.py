@@ -32,7 +32,7 @@ import barcontact as bc
 from barcontact import planestrain
 from barcontact.assembly import nominal_load
 from barcontact.kkt import coulomb_residuals
-from barcontact.problem import (Contact, Friction, Geometry, Load, Material, Mesh, Model,
+from barcontact.problem import (Friction, Geometry, Load, Material, Mesh, Model,
                                 Obstacle, Problem, TimeGrid)
 from runhelpers import run_cli, write
 

@@ -24,12 +24,11 @@ import json
 import numpy as np
 import pytest
 import scipy.optimize as so
-import scipy.sparse.linalg as spla
 
 import barcontact as bc
 from barcontact.h5io import read_result
 from barcontact.kkt import coulomb_residuals
-from barcontact.problem import (Contact, Friction, Load, Mesh, Model, Obstacle, Problem,
+from barcontact.problem import (Contact, Friction, Mesh, Model, Problem,
                                 TimeGrid)
 from barcontact.results import result_differences
 from runhelpers import run_cli, write
@@ -130,7 +129,7 @@ def test_equilibrium_with_multiplier_pressure(name):
     prob = CASES[name]
     res = solved(name)
     en = Energy(prob.replace(contact=Contact(law="distributed")))
-    nx, ny = prob.mesh.nx, prob.mesh.ny
+    nx = prob.mesh.nx
     a = 1.0 / nx
     c = np.full(nx + 1, a)
     c[[0, -1]] = a / 2

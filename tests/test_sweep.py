@@ -46,18 +46,7 @@ except ImportError:
     HAVE_DASK = False
 needs_dask = pytest.mark.skipif(not HAVE_DASK, reason="dask.distributed not installed")
 
-
-def run_cli(*args) -> tuple[int, str, str]:
-    """barcontact.cli.main in this process: (exit code, stdout, stderr)."""
-    from barcontact.cli import main
-
-    out, err = io.StringIO(), io.StringIO()
-    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-        try:
-            rc = main([str(a) for a in args])
-        except SystemExit as exc:  # argparse
-            rc = exc.code
-    return rc, out.getvalue(), err.getvalue()
+from runhelpers import run_cli  # noqa: E402  (after the optional dask import)
 
 
 def tiny_config(tmp_path: Path, extra: str = "") -> Path:

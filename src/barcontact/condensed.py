@@ -122,7 +122,6 @@ class CondensedNewtonMatrix:
         T = np.flatnonzero(stick)
         N = np.flatnonzero(~stick)
         R = np.concatenate([N, n + np.arange(n)])
-        nN = N.size
         # Free the previous base first: at nx = 2048 each of these is ~100 MiB.
         self._fac = self._zbuf = self.S_RT = self.S_T = None
         trivial = not T.size and not np.any(jac.h) and not np.any(a0) and not np.any(bb0)

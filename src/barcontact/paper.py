@@ -954,7 +954,7 @@ def signorini_section(ctx: dict) -> list[str]:
           f"1/h_x = {1 / hx:g}"
         + (f": consistent with the {OTHER_LAW} law at λ_nc acting like the {PRIMARY_LAW} "
            f"law at λ_nc·ω_i (ω_i = h_x inside)." if all(abs(v * hx - 1) < 0.2 for v in ratios)
-           else f": not the factor 1/h_x that λ_nc·ω_i (ω_i = h_x inside) alone would give."))
+           else ": not the factor 1/h_x that λ_nc·ω_i (ω_i = h_x inside) alone would give."))
     add("")
     lim = ctx["limit"]
     add("The λ_nc = 1e8 reference of the study above lies within "
@@ -978,7 +978,7 @@ def signorini_section(ctx: dict) -> list[str]:
     add("")
     add("![contact-force profiles, Signorini against normal compliance](pressure-profiles.png)")
     add("")
-    add(f"Nodal contact forces f_i = c_i p_i at t = T, Signorini against λ_nc = "
+    add("Nodal contact forces f_i = c_i p_i at t = T, Signorini against λ_nc = "
         + ", ".join(f"{s:g}" for s in PROFILE_STIFFNESS) + " under each law:")
     add("")
     add("| obstacle | solution | contact zone (m) | nodes in contact | max f_i (N/m) | at x (m) "
@@ -1175,7 +1175,7 @@ def write_report(ctx: dict) -> str:
         for obs in OBSTACLES:
             rat = [r["ratio"] for r in rows if r["law"] == law and r["obstacle"] == obs]
             add(f"- {law}, {obs}: ratios ours/paper " + ", ".join(f"{v:.3g}" for v in rat)
-                + f" (λ = 1 … 1e4).")
+                + " (λ = 1 … 1e4).")
     ctxr = ctx["ratio_ranges"]
     add("")
     add(f"Excluding the suspicious planar λ = 1e4 entry, the nodal-law ratios lie in "
@@ -1189,7 +1189,7 @@ def write_report(ctx: dict) -> str:
     add("")
     dev = ctx["log_deviation"]
     closest = min(dev, key=dev.get)
-    add(f"Median |log₁₀(ours/paper)| (planar 1e4 excluded): " + ", ".join(
+    add("Median |log₁₀(ours/paper)| (planar 1e4 excluded): " + ", ".join(
         f"{law} {dev[law]:.2f}" for law in LAWS) + f". The {closest} law is closest, so the "
         f"choice of the {PRIMARY_LAW} law for fig5–fig10 is "
         f"{'confirmed' if closest == PRIMARY_LAW else 'NOT confirmed by these numbers'}.")

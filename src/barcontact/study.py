@@ -222,7 +222,7 @@ def _report(rows, wall, nx, free) -> str:
               f" For ν = {nu}: the expected thin-bar ratio is (1 − 2ν)/(1 − ν)² = "
               f"{(1 - 2 * nu) / (1 - nu) ** 2:.4f}.", "",
               "| h/L | bar tip (m) | plane-strain tip (m) | bar / plane strain | "
-              f"bar with 4 × nx / plane strain |",
+              "bar with 4 × nx / plane strain |",
               "|---|---|---|---|---|"]
     for f in free:
         lines.append(f"| {f['h_over_L']:g} | {f['bar']:.6g} | {f['plane_strain']:.6g} | "

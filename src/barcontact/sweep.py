@@ -1,5 +1,5 @@
 """``barcontact sweep``: parameter studies, serially or on a ``dask.distributed`` cluster
-(issue 7), and :func:`solve_many`, the solver of runs that share a set-up (issue 4).
+(issue 7).
 
     barcontact sweep CONFIG.toml --set contact.stiffness=1,10,100 \\
         --set friction.coefficient=0,0.4 -o OUTDIR [--zip] [--workers N]
@@ -40,14 +40,13 @@ import traceback
 import uuid
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Iterable, Mapping
+from typing import Any, Iterable
 
 import numpy as np
 
 from .config import SCHEMA, ConfigError, parse_config, read_toml
 from .problem import Problem
-from .many import solve_many
-from .results import Result, atomic_write_text, write_contact_csv, write_summary
+from .results import atomic_write_text
 
 log = logging.getLogger(__name__)
 
@@ -249,32 +248,20 @@ def problem_diff(base: Problem, other: Problem) -> dict:
     return out
 
 
-def _find_solve_many() -> Callable | None:
-    import barcontact
-
-    return getattr(barcontact, "solve_many", None)
-
-
 def solve_runs(problems: list[Problem]) -> list:
     """Solve problems that share geometry, material and mesh; one Result or exception per
     problem, in order.
 
-    The one place that chooses the solver: ``barcontact.solve_many(problems[0],
-    [overrides...])`` (one set-up for all) when the package provides it, else
-    ``barcontact.solve`` per problem.  If solve_many raises, the problems are solved one by
-    one so that a single bad run cannot take its chunk down.
+    The one place that chooses the solver: :func:`barcontact.solve_many` (one set-up for
+    all).  If it raises, the problems are solved one by one so that a single bad run
+    cannot take its chunk down.
     """
     import barcontact
 
-    many = _find_solve_many() if len(problems) > 1 else None
-    if many is not None:
+    if len(problems) > 1:
         base = problems[0]
         try:
-            results = list(many(base, [problem_diff(base, p) for p in problems]))
-            if len(results) == len(problems):
-                return results
-            log.warning("solve_many returned %d results for %d problems; solving one by one",
-                        len(results), len(problems))
+            return barcontact.solve_many(base, [problem_diff(base, p) for p in problems])
         except Exception as exc:  # noqa: BLE001 - fall back to isolate the failing run
             log.warning("solve_many failed (%s); solving one by one", exc)
     out = []
