@@ -72,13 +72,15 @@ def test_kill_then_resume_equals_an_uninterrupted_run(tmp_path):
     assert not list(killed.glob(".*.tmp")), "stale temporaries are removed on resume"
 
 
-@pytest.mark.parametrize("linear", ["direct", "plain", "cgs-ilu"])
-def test_restart_is_bit_for_bit(linear):
+@pytest.mark.parametrize("linear,nx,ny", [("direct", 16, 2), ("plain", 16, 2),
+                                           ("cgs-ilu", 16, 2), ("direct", 300, 4)])
+def test_restart_is_bit_for_bit(linear, nx, ny):
     """run(start=(k, X_k)) repeats steps k+1..N of an uninterrupted run exactly, the
-    property --resume relies on."""
+    property --resume relies on (300×4: a fast-path system larger than the one a base
+    factorisation was once kept across steps for)."""
     from barcontact.stepping import Discretization, run, state_from_result
 
-    p = bc.Problem(mesh=bc.Mesh(16, 2), time=bc.TimeGrid(1.1, 8),
+    p = bc.Problem(mesh=bc.Mesh(nx, ny), time=bc.TimeGrid(1.1, 8),
                    solver=bc.SolverOptions(linear=linear))
     full = run(p)
     k = 3

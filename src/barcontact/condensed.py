@@ -42,8 +42,10 @@ from .newton import EPS, ROUNDING, ContactLine, NewtonReport, StepSolver
 #: 19.6 s for the paper run).
 SMALL_DENSE = 3000
 #: Condensed systems up to this size start every step from a fresh factorisation (see
-#: FastPath._solve).
-RESET_EVERY_STEP_MAX = 512
+#: FastPath._solve).  Unbounded: `barcontact run --resume` promises bit-identical numbers,
+#: which needs every step to depend on its starting state alone; keeping the base across
+#: steps was measured ~25 % faster at 1024×192 but made resumed runs agree to rounding only.
+RESET_EVERY_STEP_MAX = float("inf")
 _potrf = sla.lapack.dpotrf
 _potrs = sla.lapack.dpotrs
 
@@ -458,10 +460,8 @@ class FastPath:
 
     def _solve(self, X0, F, u_prev):
         n, op, nf = self.n, self.op, self.nf
-        # Small systems: every step starts from a fresh base factorisation, so that a
-        # step's result depends on X0 alone, bit for bit (what --resume relies on).  Large
-        # ones keep the base across steps: a factorisation there costs more than a step's
-        # Woodbury updates, and a resumed run then agrees to rounding only.
+        # Every step starts from a fresh base factorisation, so that a step's result
+        # depends on X0 alone, bit for bit (what --resume relies on).
         if 2 * n <= RESET_EVERY_STEP_MAX:
             self.linear.base = None
         d0 = X0[:nf]
