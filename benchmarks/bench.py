@@ -422,21 +422,16 @@ NOTES = [
     "factorisation of K is therefore not a lower bound of the fast path; on large meshes "
     "its cost is the dense linear algebra of size ≤ 2 nx on the contact line.",
     "- Large meshes: dense factorisations of the condensed Newton matrix (size ≤ 2 nx, "
-    "O(nx³)), one each time the branch has drifted more than 2 nx / 4 Woodbury columns "
-    "from the factorised one — in step 1 several times, later about once per step — plus "
-    "the Woodbury columns (one batched solve per newly changed node) and the capacitance "
-    "solves.  Many of the changed nodes are the ones that slipped in the previous step: "
-    "their first branch in the next step is decided by rounding (|ξ| = μp to the last "
-    "bit), which the globalisation in newton.py then undoes.",
+    "O(nx³)): a fresh one at the start of every step (so that a step depends on its "
+    "starting state alone and --resume is bit for bit) and one more each time the branch "
+    "has drifted more than 2 nx / 4 Woodbury columns from the factorised one, plus the "
+    "Woodbury columns (one batched solve per newly changed node) and the capacitance "
+    "solves.",
     "- Small meshes: Python overhead per Newton iteration (about 0.6 ms at 128×24 for "
-    "~85 iterations and ~190 residual evaluations of the globalisation in newton.py), "
-    "and one small dense factorisation per step (up to nx = 256 every step starts from a "
-    "fresh one, so that --resume is bit for bit).  PARDISO factorises the 3.3k-unknown K "
-    "in about 10 ms, so no Newton method with ~85 solves in Python reaches 3 × floor "
+    "44 iterations and the residual evaluations of the globalisation in newton.py) and "
+    "one small dense factorisation per step.  PARDISO factorises the 3.3k-unknown K in "
+    "about 10 ms, so a Newton method with ~44 solves in Python does not reach 3 × floor "
     "here.",
-    "- Not in the fast path but in `solve_time_s`: `record_step` (element stresses via "
-    "fancy indexing, about 0.2 s per step at 2048×384) and `Discretization` (no K is "
-    "assembled for the fast path).",
     "- The machine is shared with other jobs (see the load average below); all rows of "
     "one table come from one run, so the ratios compare like with like, but absolute "
     "times vary by ±30 % between runs.",
