@@ -229,6 +229,9 @@ def parse_config(data: dict) -> Problem:
     if not isinstance(data, dict):
         raise ConfigError(f"config: expected a table, got {_show(data)}")
     for name in data:
+        if name == "sweep":
+            raise ConfigError("sweep: the [sweep] table is read by `barcontact sweep`, not "
+                              "by a single run; remove it, or run OUTDIR/runs/<id>/config.toml")
         if name not in SCHEMA:
             hint = _suggest(name, SCHEMA) or _suggest_key(None, name)
             raise ConfigError(
