@@ -24,8 +24,7 @@ class BarModel:
         return element.element_stiffness(grid.a, grid.b, material.E1, material.E6)
 
     def stiffness(self, grid, material):
-        return assembly.scatter(self.element_stiffness(grid, material), grid.element_dofs,
-                                grid.n_dofs)
+        return assembly.stiffness(grid, material.E1, material.E6)
 
     volume_load = staticmethod(assembly.body_load)
 
@@ -54,6 +53,9 @@ class PlaneStrainModel(BarModel):
 
     def element_stiffness(self, grid, material) -> np.ndarray:
         return planestrain.element_stiffness(grid.a, grid.b, material)
+
+    def stiffness(self, grid, material):
+        return planestrain.stiffness(grid, material)
 
     volume_load = staticmethod(planestrain.body_load)
 
