@@ -71,16 +71,18 @@ def build_parser() -> argparse.ArgumentParser:
 _COMMAND_MODULES = ("paper", "plotcmd", "sweep", "study")
 
 
-def check_outdir(path: Path, overwrite: bool) -> None:
-    """Refuse an existing OUTDIR unless overwrite, without touching anything."""
+def check_outdir(path: Path, overwrite: bool, resumable: bool = False) -> None:
+    """Refuse an existing OUTDIR unless overwrite, without touching anything.
+    resumable: the command has --resume, so the message offers it."""
     if path.exists() and not overwrite:
-        raise UsageError(f"output: {path} exists; use --overwrite to replace it "
-                         f"(or --resume to continue its run)")
+        hint = " (or --resume to continue its run)" if resumable else ""
+        raise UsageError(f"output: {path} exists; use --overwrite to replace it{hint}")
 
 
-def prepare_outdir(path: Path, overwrite: bool) -> None:
-    """Refuse an existing OUTDIR unless overwrite; called only after input validation."""
-    check_outdir(path, overwrite)
+def prepare_outdir(path: Path, overwrite: bool, resumable: bool = False) -> None:
+    """Refuse an existing OUTDIR unless overwrite, then (re)create it empty; called only
+    after input validation."""
+    check_outdir(path, overwrite, resumable)
     try:
         if path.exists():
             if path.is_dir():
@@ -151,7 +153,7 @@ def cmd_run(args) -> int:
         original = read_stored_config(out / H5_NAME)
         writer = ResultsWriter.from_result(out, acc, text if original is None else original)
     else:
-        prepare_outdir(out, args.overwrite)
+        prepare_outdir(out, args.overwrite, resumable=True)
         grid = Grid(problem.geometry, problem.mesh)
         g = gap(problem.obstacle, grid.x, problem.geometry.half_thickness)
         acc = Result.empty(problem, grid, g)

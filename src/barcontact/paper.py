@@ -1658,9 +1658,6 @@ def cmd_paper(args) -> int:
     t0 = time.perf_counter()
     if args.jobs < 1:
         raise UsageError(f"--jobs: must be at least 1, got {args.jobs}")
-    if args.output.exists() and not args.overwrite:
-        # Our own message: cli.prepare_outdir's may advertise options of other commands.
-        raise UsageError(f"output: {args.output} exists; use --overwrite to replace it")
     prepare_outdir(args.output, args.overwrite)
     out = run_paper(args.output, quick=args.quick, jobs=args.jobs, quiet=args.quiet)
     total = time.perf_counter() - t0

@@ -15,7 +15,6 @@ from __future__ import annotations
 import csv
 import io
 import math
-import shutil
 import sys
 import time
 from dataclasses import replace
@@ -278,12 +277,9 @@ def register(subparsers) -> None:
 
 
 def _cmd(args) -> int:
-    from .cli import UsageError
+    from .cli import prepare_outdir
 
-    if args.output.exists():
-        if not args.overwrite:
-            raise UsageError(f"output: {args.output} exists; use --overwrite to replace it")
-        shutil.rmtree(args.output)
+    prepare_outdir(args.output, args.overwrite)
     kw = {"ratios": (0.1, 0.02), "nx": 32} if args.quick else {}
     t0 = time.perf_counter()
     run_study(args.output, quiet=args.quiet, **kw)

@@ -744,7 +744,7 @@ def cmd_sweep(args) -> int:
                               shared_output=args.shared_output))
     try:
         if not resuming:
-            prepare_outdir(out, args.overwrite)
+            prepare_outdir(out, args.overwrite, resumable=True)
             atomic_write_text(out / "sweep.json", json.dumps(manifest, indent=2) + "\n")
         (out / "runs").mkdir(exist_ok=True)
         table = SweepTable(out / "sweep.csv", runs, keys)
