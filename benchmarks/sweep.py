@@ -63,7 +63,7 @@ def variant_config(config: Path, work: Path, name: str, values: dict) -> Path:
     if not values:
         return config
     from barcontact.config import read_toml
-    from barcontact.sweep import merged_config, toml_text
+    from barcontact.apps.sweep import merged_config, toml_text
 
     path = work / f"{name}.toml"
     path.write_text(toml_text(merged_config(read_toml(config), values)))
@@ -82,7 +82,7 @@ def write_cost(cfg: Path, work: Path, repeat: int = 5) -> float:
     """Seconds to write one run's runs/<id>/ files (summary.json, contact.csv,
     results.h5, results.xdmf, config.toml): the median of a few writes of one Result."""
     import barcontact as bc
-    from barcontact import sweep as sw
+    from barcontact.apps import sweep as sw
     from barcontact.config import load_config
 
     result = bc.solve(load_config(cfg))
@@ -182,7 +182,7 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="32 x 4 mesh, for a smoke test")
     ap.add_argument("--markdown", type=Path, help="append the ## Sweeps section to FILE")
     args = ap.parse_args()
-    from barcontact.sweep import parse_value
+    from barcontact.apps.sweep import parse_value
 
     counts = [int(w) for w in args.workers.split(",")]
     plan = [(w, False) for w in counts]

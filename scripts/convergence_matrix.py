@@ -18,7 +18,7 @@ import time
 from pathlib import Path
 
 import barcontact as bc
-from barcontact.kkt import coulomb_residuals
+from barcontact.contact.residuals import coulomb_residuals
 
 STIFFNESSES = (1e-2, 1.0, 10.0, 100.0, 1e3, 1e4, 1e6, 1e8)
 LAWS = ("distributed", "nodal")

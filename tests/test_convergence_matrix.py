@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 import barcontact as bc
-from barcontact.kkt import coulomb_residuals
+from barcontact.contact.residuals import coulomb_residuals
 
 OBSTACLES = {
     "planar": bc.Obstacle(kind="planar", level=-0.1),

@@ -8,8 +8,8 @@ import pytest
 
 import barcontact
 
-MODULES = sorted(m.name for m in pkgutil.iter_modules(barcontact.__path__, "barcontact.")
-                 if m.name != "barcontact.__main__")
+MODULES = sorted(m.name for m in pkgutil.walk_packages(barcontact.__path__, "barcontact.")
+                 if not m.name.endswith("__main__"))
 
 
 @pytest.mark.parametrize("name", ["barcontact", *MODULES])

@@ -13,9 +13,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from barcontact.assembly import stiffness
-from barcontact.element import element_stiffness, element_stresses, strain_matrix
-from barcontact.mesh import Grid
+from barcontact.fem.assembly import stiffness
+from barcontact.fem.element import element_stiffness, element_stresses, strain_matrix
+from barcontact.fem.grid import Grid
 from barcontact.problem import Geometry, Material, Mesh
 
 # (a, b, E1, E6): unit, the paper's mesh cell with its moduli, anisotropic, tall.

@@ -19,8 +19,8 @@ import pytest
 import scipy.optimize as so
 
 import barcontact as bc
-from barcontact.assembly import stiffness
-from barcontact.mesh import Grid
+from barcontact.fem.assembly import stiffness
+from barcontact.fem.grid import Grid
 from barcontact.problem import (Contact, Friction, Load, Mesh, Obstacle, Problem,
                                 TimeGrid)
 

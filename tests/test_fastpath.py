@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 
 import barcontact as bc
-import barcontact.fastdiag as fd
-from barcontact.condensed import CondensedNewtonMatrix, FastShared, NodeJacobian
-from barcontact.fastdiag import StripOperator
+import barcontact.fem.fastdiag as fd
+from barcontact.solvers.condensed import CondensedNewtonMatrix, FastShared, NodeJacobian
+from barcontact.fem.fastdiag import StripOperator
 from barcontact.problem import (Contact, Friction, Geometry, Load, Material, Mesh, Obstacle,
                                 Problem, SolverOptions, TimeGrid)
 from barcontact.stepping import Discretization
@@ -174,9 +174,9 @@ def test_step_reports_match_the_plain_newton_from_the_same_state(prob):
     rounding-level residual aside).  Over a whole run the states differ by rounding, and
     at the start of a step |ξ| = μp holds to rounding at every slipping node, so the
     first branch there, and with it an iteration count, may differ (docs/solver.md)."""
-    from barcontact.condensed import FastPath
-    from barcontact.linalg import make_solver
-    from barcontact.newton import StepSolver
+    from barcontact.solvers.condensed import FastPath
+    from barcontact.solvers.linalg import make_solver
+    from barcontact.solvers.newton import StepSolver
 
     disc = Discretization(prob)
     full = StepSolver(disc.K, disc.line, make_solver("plain"), prob.solver.tolerance,

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import barcontact as bc
-from barcontact.h5io import (problem_from_dict, problem_to_dict,
+from barcontact.io.hdf5 import (problem_from_dict, problem_to_dict,
                              read_config_text)
 from barcontact.results import result_differences
 from runhelpers import BISECTING, FAILING, TINY, run_cli, write
@@ -112,17 +112,17 @@ def test_non_convergence_exits_3_and_keeps_the_completed_steps(tmp_path):
 def test_rejects_a_file_that_is_not_a_results_file(tmp_path):
     with h5py.File(tmp_path / "other.h5", "w") as f:
         f["x"] = 1
-    with pytest.raises(bc.h5io.ResultsFileError, match="not a barcontact results file"):
+    with pytest.raises(bc.io.hdf5.ResultsFileError, match="not a barcontact results file"):
         bc.read_result(tmp_path / "other.h5")
     (tmp_path / "junk.h5").write_bytes(b"junk")
-    with pytest.raises(bc.h5io.ResultsFileError, match="not a readable HDF5 file"):
+    with pytest.raises(bc.io.hdf5.ResultsFileError, match="not a readable HDF5 file"):
         bc.read_result(tmp_path / "junk.h5")
 
 
 _WRITER = textwrap.dedent("""
     import sys, numpy as np, barcontact as bc
-    from barcontact.h5io import ResultsWriter
-    from barcontact.newton import NewtonReport
+    from barcontact.io.hdf5 import ResultsWriter
+    from barcontact.solvers.newton import NewtonReport
     from barcontact.results import StepRecord
     out = sys.argv[1]
     p = bc.Problem(mesh=bc.Mesh(40, 6), time=bc.TimeGrid(1.0, 10**6))
@@ -172,7 +172,7 @@ def test_file_is_readable_after_sigkill_at_any_moment(tmp_path):
 
 def test_write_outputs_matches_the_cli(tmp_path):
     """h5io.write_outputs (for sweeps) leaves the same files as ``barcontact run``."""
-    from barcontact.h5io import write_outputs
+    from barcontact.io.hdf5 import write_outputs
     from runhelpers import h5_numbers, summary_numbers
 
     cfg = write(tmp_path / "c.toml", TINY)

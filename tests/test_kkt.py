@@ -24,7 +24,7 @@ import numpy as np
 import pytest
 
 import barcontact as bc
-from barcontact.kkt import coulomb_residuals
+from barcontact.contact.residuals import coulomb_residuals
 from barcontact.problem import Contact, Friction, Load, Mesh, Obstacle, Problem
 
 from test_energy import CIRCULAR, PLANAR, Energy, my_gap

@@ -8,7 +8,7 @@ import pytest
 import scipy.sparse as sp
 
 import barcontact as bc
-from barcontact.linalg import make_solver
+from barcontact.solvers.linalg import make_solver
 from barcontact.problem import Contact, Friction, Mesh, Problem
 
 from test_energy import CIRCULAR, PLANAR, Energy

@@ -4,7 +4,7 @@ centre applied DOF by DOF (element.element_stresses, tested against quadrature).
 import numpy as np
 
 import barcontact as bc
-from barcontact import element
+from barcontact.fem import element
 from barcontact.stepping import Discretization
 
 

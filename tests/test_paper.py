@@ -16,8 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from barcontact import paper
-
+from barcontact.apps import paper
 EXPECTED = (
     [f"fig{n}.png" for n in range(5, 11)]
     + [f"fig{n}-distributed.png" for n in range(5, 11)]

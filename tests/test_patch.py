@@ -23,8 +23,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from barcontact.assembly import body_load, nominal_load, stiffness
-from barcontact.mesh import Grid
+from barcontact.fem.assembly import body_load, nominal_load, stiffness
+from barcontact.fem.grid import Grid
 from barcontact.problem import Geometry, Load, Material, Mesh, Problem
 
 MESHES = [(1, 1, 1.0, 0.5), (4, 3, 1.0, 0.05), (9, 2, 2.0, 0.3), (16, 7, 0.7, 0.1)]

@@ -29,9 +29,9 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 import barcontact as bc
-from barcontact import planestrain
-from barcontact.assembly import nominal_load
-from barcontact.kkt import coulomb_residuals
+from barcontact.fem import planestrain
+from barcontact.fem.assembly import nominal_load
+from barcontact.contact.residuals import coulomb_residuals
 from barcontact.problem import (Friction, Geometry, Load, Material, Mesh, Model,
                                 Obstacle, Problem, TimeGrid)
 from runhelpers import run_cli, write

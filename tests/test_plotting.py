@@ -11,7 +11,7 @@ from matplotlib.figure import Figure
 
 import barcontact as bc
 from barcontact import plotting
-from barcontact.contact import SEPARATED, SLIP, STICK
+from barcontact.contact.laws import SEPARATED, SLIP, STICK
 
 
 def _solve(**values):

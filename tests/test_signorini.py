@@ -26,8 +26,8 @@ import pytest
 import scipy.optimize as so
 
 import barcontact as bc
-from barcontact.h5io import read_result
-from barcontact.kkt import coulomb_residuals
+from barcontact.io.hdf5 import read_result
+from barcontact.contact.residuals import coulomb_residuals
 from barcontact.problem import (Contact, Friction, Mesh, Model, Problem,
                                 TimeGrid)
 from barcontact.results import result_differences
@@ -267,7 +267,7 @@ def test_signorini_cli_run_outputs_and_round_trip(tmp_path):
 def test_restart_from_a_stored_step_continues_bit_for_bit(tmp_path):
     # The multipliers are part of the Newton state: a restart from step 5 of the stored
     # Result must give steps 6..11 identical to the uninterrupted run.
-    from barcontact.h5io import write_result
+    from barcontact.io.hdf5 import write_result
     from barcontact.stepping import Discretization, run, state_from_result
 
     prob = CASES["circular-friction-32x6"]

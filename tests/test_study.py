@@ -6,7 +6,7 @@ import sys
 
 import pytest
 
-from barcontact.study import free_bending
+from barcontact.apps.studies import free_bending
 
 
 def test_free_bending_ratio_tends_to_the_plane_strain_modulus_ratio():

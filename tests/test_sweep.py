@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from barcontact import sweep as sw
+from barcontact.apps import sweep as sw
 from barcontact.config import ConfigError, parse_config
 
 TINY = """\
@@ -375,7 +375,7 @@ def test_local_cluster_two_workers_equals_separate_runs(tmp_path, monkeypatch):
 
 def kill_worker_on_run_002(items, *args):
     """A sweep task that kills its worker process when it gets run 002."""
-    from barcontact.sweep import solve_chunk
+    from barcontact.apps.sweep import solve_chunk
 
     if any(item[0] == "002" for item in items):
         os._exit(1)
@@ -384,7 +384,7 @@ def kill_worker_on_run_002(items, *args):
 
 def kill_worker_after_writing_run_002(items, *args):
     """A sweep task that writes run 002's files, then kills its worker process."""
-    from barcontact.sweep import solve_chunk
+    from barcontact.apps.sweep import solve_chunk
 
     out = solve_chunk(items, *args)
     if any(item[0] == "002" for item in items):

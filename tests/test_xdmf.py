@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import barcontact as bc
-from barcontact.mesh import Grid
+from barcontact.fem.grid import Grid
 from runhelpers import TINY, run_cli, write
 
 CFG = TINY.replace('[friction]', '[obstacle]\nkind = "circular"\ncenter = [0.4, -0.7]\n'

@@ -15,7 +15,7 @@ from .config import ConfigError, load_config, parse_config
 from .problem import (Contact, Friction, Geometry, Load, Material, Mesh, Obstacle, Problem,
                       SolverOptions, TimeGrid)
 from .results import Result
-from .h5io import read_result, write_result
+from .io.hdf5 import read_result, write_result
 from .many import solve_many
 
 try:

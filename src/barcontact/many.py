@@ -28,7 +28,7 @@ def solve_many(problem: Problem, overrides: Iterable[Mapping[str, object]]) -> l
     >>> [r.converged for r in rs]
     [True, True]
     """
-    from .condensed import FastShared
+    from .solvers.condensed import FastShared
     from .stepping import Discretization, run, uses_fast_path
 
     shared: dict[tuple, FastShared] = {}

@@ -27,8 +27,8 @@ from matplotlib.figure import Figure  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Patch  # noqa: E402
 
-from .contact import SEPARATED, SLIP, STATUS_NAMES, STICK  # noqa: E402
-from .obstacles import surface  # noqa: E402
+from .contact.laws import SEPARATED, SLIP, STATUS_NAMES, STICK  # noqa: E402
+from .contact.obstacles import surface  # noqa: E402
 
 #: Colour of each status, indexed by status code (0 separated, 1 stick, 2 slip).
 STATUS_COLORS = ("#9a9a9a", "#1f5fbf", "#d62728")

@@ -15,8 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .contact import SEPARATED, SLIP, STATUS_NAMES, STICK
-from .mesh import Grid
+from .contact.laws import SEPARATED, SLIP, STATUS_NAMES, STICK
+from .fem.grid import Grid
 from .problem import Problem
 
 

@@ -9,14 +9,14 @@ from typing import Callable
 
 import numpy as np
 
-from .assembly import nominal_load
-from .condensed import FastPath
-from .contact import classify, law_weights, normal_pressure, penetration
-from .linalg import make_solver
-from .models import bottom_u_diagonal, model_for
-from .newton import ContactLine, NewtonReport, StepSolver
-from .signorini import SignoriniLine, SignoriniStepSolver, penetration_tolerance
-from .obstacles import gap
+from .fem.assembly import nominal_load
+from .solvers.condensed import FastPath
+from .contact.laws import classify, law_weights, normal_pressure, penetration
+from .solvers.linalg import make_solver
+from .fem.models import bottom_u_diagonal, model_for
+from .solvers.newton import ContactLine, NewtonReport, StepSolver
+from .solvers.signorini import SignoriniLine, SignoriniStepSolver, penetration_tolerance
+from .contact.obstacles import gap
 from .problem import Problem
 from .results import Result, StepRecord
 

@@ -33,7 +33,7 @@ def build_parser() -> argparse.ArgumentParser:
             "Coulomb friction, solved by a generalised Newton method on (u, w, xi)."),
         epilog="Run 'barcontact COMMAND --help' for the options of each command.",
     )
-    from . import __version__
+    from .. import __version__
 
     parser.add_argument("--version", action="version", version=f"barcontact {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
@@ -63,12 +63,13 @@ def build_parser() -> argparse.ArgumentParser:
     import importlib
 
     for name in _COMMAND_MODULES:
-        importlib.import_module(f".{name}", __package__).register(sub)
+        importlib.import_module(name).register(sub)
     return parser
 
 
 #: Modules that add their own subcommand; each defines ``register(subparsers)``.
-_COMMAND_MODULES = ("paper", "plotcmd", "sweep", "study")
+_COMMAND_MODULES = ("barcontact.apps.paper", "barcontact.cli.plot", "barcontact.apps.sweep",
+                    "barcontact.apps.studies")
 
 
 def check_outdir(path: Path, overwrite: bool, resumable: bool = False) -> None:
@@ -119,15 +120,15 @@ class Progress:
 def cmd_run(args) -> int:
     import time
 
-    from .config import parse_config_text, read_config_text
-    from .h5io import H5_NAME, ResultsFileError, ResultsWriter, read_result
-    from .h5io import read_config_text as read_stored_config
-    from .kkt import coulomb_residuals
-    from .linalg import LinearSolverError
-    from .mesh import Grid
-    from .obstacles import gap
-    from .results import Result, write_contact_csv, write_summary
-    from .stepping import Discretization, run, state_from_result
+    from ..config import parse_config_text, read_config_text
+    from ..io.hdf5 import H5_NAME, ResultsFileError, ResultsWriter, read_result
+    from ..io.hdf5 import read_config_text as read_stored_config
+    from ..contact.residuals import coulomb_residuals
+    from ..solvers.linalg import LinearSolverError
+    from ..fem.grid import Grid
+    from ..contact.obstacles import gap
+    from ..results import Result, write_contact_csv, write_summary
+    from ..stepping import Discretization, run, state_from_result
 
     log = logging.getLogger("barcontact.run")
     text = read_config_text(args.config)
@@ -231,7 +232,7 @@ def cmd_run(args) -> int:
 
 def _stored_run(out: Path, problem, read_result, ResultsFileError):
     """The Result stored in OUTDIR/results.h5, checked against the config (--resume)."""
-    from .h5io import H5_NAME, problem_to_dict
+    from ..io.hdf5 import H5_NAME, problem_to_dict
 
     h5 = out / H5_NAME
     if not h5.is_file():
@@ -253,7 +254,7 @@ def _stored_run(out: Path, problem, read_result, ResultsFileError):
     steps = list(stored.steps)
     if steps != list(range(1, len(steps) + 1)):
         raise UsageError(f"resume: {h5} holds steps {steps}, not 1..k; cannot continue it")
-    from . import __version__
+    from .. import __version__
     import h5py
 
     with h5py.File(h5, "r") as f:
@@ -302,7 +303,7 @@ class _CliLogging:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from .config import ConfigError
+    from ..config import ConfigError
 
     parser = build_parser()
     args = parser.parse_args(argv)

@@ -10,8 +10,8 @@ from __future__ import annotations
 import numpy as np
 
 from . import assembly, element, planestrain
-from .mesh import Grid
-from .problem import Problem
+from .grid import Grid
+from ..problem import Problem
 
 
 class BarModel:

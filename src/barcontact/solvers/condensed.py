@@ -29,9 +29,9 @@ import time
 import numpy as np
 import scipy.linalg as sla
 
-from ._blas import single_blas_thread
-from .contact import friction_projection, normal_pressure
-from .fastdiag import StripOperator
+from .blas import single_blas_thread
+from ..contact.laws import friction_projection, normal_pressure
+from ..fem.fastdiag import StripOperator
 from .linalg import LinearSolverError
 from .newton import EPS, ROUNDING, ContactLine, NewtonReport, StepSolver
 

@@ -16,7 +16,7 @@ from functools import cached_property
 
 import numpy as np
 
-from .problem import Geometry, Mesh
+from ..problem import Geometry, Mesh
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .contact import SEPARATED, SLIP, STICK
+from .laws import SEPARATED, SLIP, STICK
 
 
 def coulomb_residuals(result) -> dict[str, np.ndarray]:

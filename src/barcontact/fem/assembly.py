@@ -6,8 +6,8 @@ import numpy as np
 import scipy.sparse as sp
 
 from .element import element_stiffness, shape_M, shape_N
-from .mesh import Grid
-from .problem import Problem
+from .grid import Grid
+from ..problem import Problem
 
 
 def scatter(Ke: np.ndarray, dofs: np.ndarray, n_dofs: int) -> sp.csr_matrix:

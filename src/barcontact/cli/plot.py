@@ -38,8 +38,8 @@ def register(subparsers) -> None:
 
 
 def cmd_plot(args) -> int:
-    from .cli import EXIT_OK, UsageError
-    from .h5io import H5_NAME, ResultsFileError, read_result
+    from . import EXIT_OK, UsageError
+    from ..io.hdf5 import H5_NAME, ResultsFileError, read_result
 
     if not math.isfinite(args.scale) or args.scale <= 0:
         raise UsageError(f"--scale: expected a finite number > 0, got {args.scale!r}")
@@ -65,7 +65,7 @@ def cmd_plot(args) -> int:
     import matplotlib
 
     matplotlib.use("Agg")
-    from . import plotting
+    from .. import plotting
 
     written = []
     for name, draw in (

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .mesh import Grid
+from ..fem.grid import Grid
 
 SEPARATED, STICK, SLIP = 0, 1, 2
 STATUS_NAMES = ("separated", "stick", "slip")

@@ -26,10 +26,10 @@ from xml.sax.saxutils import escape
 
 import numpy as np
 
-from .mesh import Grid
-from .problem import (Contact, Friction, Geometry, Load, Material, Mesh, Model, Obstacle,
+from ..fem.grid import Grid
+from ..problem import (Contact, Friction, Geometry, Load, Material, Mesh, Model, Obstacle,
                       Problem, SolverOptions, TimeGrid)
-from .results import Result, StepRecord, atomic_write_text, temp_file
+from ..results import Result, StepRecord, atomic_write_text, temp_file
 
 FORMAT = "barcontact-results"
 FORMAT_VERSION = 1
@@ -83,7 +83,7 @@ def problem_from_dict(data: dict) -> Problem:
 
 # --------------------------------------------------------------------- writing
 def _package_version() -> str:
-    from . import __version__
+    from .. import __version__
     return __version__
 
 
@@ -351,7 +351,7 @@ def write_outputs(result: Result, outdir, config_text: str | None = None) -> Non
     results.h5, results.xdmf, contact.csv (if a step converged), then summary.json last,
     each replaced atomically.  For runs made in Python (sweeps); ``barcontact run``
     itself writes results.h5 step by step with :class:`ResultsWriter`."""
-    from .results import write_contact_csv, write_summary
+    from ..results import write_contact_csv, write_summary
 
     outdir = Path(outdir)
     write_result(result, outdir / H5_NAME, config_text)

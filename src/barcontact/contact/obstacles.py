@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .problem import Obstacle
+from ..problem import Obstacle
 
 
 def surface(obstacle: Obstacle, x: np.ndarray) -> np.ndarray:

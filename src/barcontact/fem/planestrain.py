@@ -20,8 +20,8 @@ import numpy as np
 import scipy.sparse as sp
 
 from .element import ETA_K, XI_K
-from .mesh import Grid
-from .problem import Material
+from .grid import Grid
+from ..problem import Material
 
 _G2 = np.array([-1.0, 1.0]) / np.sqrt(3.0)
 

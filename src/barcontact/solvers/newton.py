@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.sparse as sp
 
-from .contact import friction_projection, normal_pressure
+from ..contact.laws import friction_projection, normal_pressure
 from .linalg import LinearSolverError
 
 EPS = np.finfo(float).eps

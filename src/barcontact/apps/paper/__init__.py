@@ -33,9 +33,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .contact import SEPARATED, SLIP, STATUS_NAMES, STICK
-from .problem import Problem
-from .results import atomic_write_text
+from ...contact.laws import SEPARATED, SLIP, STATUS_NAMES, STICK
+from ...problem import Problem
+from ...results import atomic_write_text
 
 # ----------------------------------------------------------------------- the data
 #: The paper's mesh, h_x = 1/128 and h_y = 1/240 on a bar 2h = 0.1 m thick.
@@ -159,7 +159,7 @@ def distinct_cases(uses: dict[str, list[Case]]) -> list[Case]:
 
 # ----------------------------------------------------------------------- solving
 def _solve_case(case: Case, mesh: tuple[int, int]):
-    from . import solve
+    from ... import solve
 
     t0 = time.perf_counter()
     result = solve(case.problem(mesh))
@@ -329,7 +329,7 @@ def describe_zones(z: dict) -> str:
 
 
 def case_diagnostics(case: Case, result, wall: float) -> dict:
-    from .kkt import coulomb_residuals
+    from ...contact.residuals import coulomb_residuals
 
     s = result.summary()
     kkt = coulomb_residuals(result) if result.steps else {"worst": math.nan}
@@ -367,8 +367,8 @@ def case_diagnostics(case: Case, result, wall: float) -> dict:
 def _load_carried(result) -> float:
     """Σ c_i p_i / |∫ f dx| at t = T: the share of the top load the foundation carries
     (the rest goes into the clamp)."""
-    from .contact import law_weights
-    from .mesh import Grid
+    from ...contact.laws import law_weights
+    from ...fem.grid import Grid
 
     if not result.steps:
         return math.nan
@@ -405,7 +405,7 @@ def limit_study(results: dict, obstacle: str) -> dict:
     cross = results[Case(obstacle, OTHER_LAW, LIMIT_STIFFNESS[-1])]
     cross_u = float(np.linalg.norm(_state(cross) - d_ref) / np.linalg.norm(d_ref))
     # Pressures of the two laws differ by the weights ω_i: compare the nodal forces.
-    from .mesh import Grid
+    from ...fem.grid import Grid
 
     grid = Grid(ref.problem.geometry, ref.problem.mesh)
     f_cross = grid.line_weights * final(cross, "pressure")
@@ -424,8 +424,8 @@ def contact_force(result) -> np.ndarray:
     """The nodal contact forces c_i p_i (N/m per unit depth) at t = T: c_i = 1 for the
     nodal law (p_i is already a force), c_i = ω_i for the distributed and Signorini laws
     (p_i a pressure).  The one quantity the three laws share."""
-    from .contact import law_weights
-    from .mesh import Grid
+    from ...contact.laws import law_weights
+    from ...fem.grid import Grid
 
     grid = Grid(result.problem.geometry, result.problem.mesh)
     return law_weights(grid, result.problem.contact.law) * final(result, "pressure")
@@ -538,7 +538,7 @@ def history_study(results: dict, obstacle: str, law: str) -> dict:
 # ----------------------------------------------------------------------- errata (4.9)
 def element_errata(mesh: tuple[int, int]) -> dict:
     """Numbers behind the three misprints of (4.9), from the package's exact K^e."""
-    from .element import element_stiffness, strain_matrix
+    from ...fem.element import element_stiffness, strain_matrix
 
     a, b = 1.0 / mesh[0], 0.1 / mesh[1]
     E, nu = 1000.0, 0.3
@@ -581,7 +581,7 @@ def _law_title(law: str) -> str:
 
 
 def draw_single(result, n: int, law: str, path: Path, dpi: int = DPI) -> None:
-    from .plotting import plot_deformed
+    from ...plotting import plot_deformed
 
     obs, mu = SINGLE_FIGS[n]
     fig = plot_deformed(result, title=(
@@ -591,7 +591,7 @@ def draw_single(result, n: int, law: str, path: Path, dpi: int = DPI) -> None:
 
 
 def draw_panels(results_by_lam: list, n: int, law: str, path: Path, dpi: int = DPI) -> None:
-    from .plotting import _new_figure, legend_handles, plot_deformed
+    from ...plotting import _new_figure, legend_handles, plot_deformed
 
     fig = _new_figure((13.0, 7.5), layout=None)
     axes = fig.subplots(2, 2, gridspec_kw=dict(left=0.055, right=0.99, bottom=0.11,
@@ -606,7 +606,7 @@ def draw_panels(results_by_lam: list, n: int, law: str, path: Path, dpi: int = D
 
 
 def draw_table1(rows: list[dict], path: Path, dpi: int = DPI) -> None:
-    from .plotting import _new_figure
+    from ...plotting import _new_figure
 
     fig = _new_figure((7.5, 5.5), layout=None)
     fig.subplots_adjust(left=0.11, right=0.97, bottom=0.1, top=0.93)
@@ -629,7 +629,7 @@ def draw_table1(rows: list[dict], path: Path, dpi: int = DPI) -> None:
 
 
 def draw_limit(studies: dict, results: dict, path: Path, dpi: int = DPI) -> None:
-    from .plotting import _new_figure, pressure_unit
+    from ...plotting import _new_figure, pressure_unit
 
     fig = _new_figure((12.0, 8.0), layout=None)
     (a1, a2), (a3, a4) = fig.subplots(2, 2, gridspec_kw=dict(
@@ -675,7 +675,7 @@ _SERIES = {("planar", "nodal"): ("C0", "-o"), ("circular", "nodal"): ("C1", "-s"
 def draw_signorini(studies: dict, path: Path, dpi: int = DPI) -> None:
     """‖d_λ − d_S‖ and ‖f_λ − f_S‖ against λ_nc, log-log, both laws and obstacles; the
     points of each fit range are filled, the others open."""
-    from .plotting import _new_figure
+    from ...plotting import _new_figure
 
     fig = _new_figure((12.0, 5.2), layout=None)
     axes = fig.subplots(1, 2, gridspec_kw=dict(left=0.065, right=0.985, bottom=0.11,
@@ -705,7 +705,7 @@ def draw_signorini(studies: dict, path: Path, dpi: int = DPI) -> None:
 def draw_profiles(profiles: dict, path: Path, dpi: int = DPI) -> None:
     """Contact-force profiles c_i p_i at t = T: Signorini against PROFILE_STIFFNESS, one
     panel per (obstacle, law).  profiles[(obs, law)] = (x, f_S, [(λ, f_λ), ...])."""
-    from .plotting import _new_figure
+    from ...plotting import _new_figure
 
     cmap = __import__("matplotlib").colormaps["viridis"]
     fig = _new_figure((12.0, 7.5), layout=None)
@@ -732,7 +732,7 @@ def draw_profiles(profiles: dict, path: Path, dpi: int = DPI) -> None:
 
 
 def draw_history(ramp, const, path: Path, dpi: int = DPI) -> None:
-    from .plotting import _new_figure, draw_status_map
+    from ...plotting import _new_figure, draw_status_map
 
     fig = _new_figure((15.0, 3.9), layout=None)
     axes = fig.subplots(1, 2, gridspec_kw=dict(left=0.04, right=0.99, bottom=0.14, top=0.91,
@@ -1527,7 +1527,7 @@ def solve_and_draw(cases, specs, mesh, jobs, outdir: Path, progress: Progress,
 def run_paper(outdir: Path, quick: bool = False, jobs: int = 2, quiet: bool = False,
               stream=None) -> dict:
     """Solve, draw and write everything into outdir (which must exist)."""
-    from . import __version__
+    from ... import __version__
 
     t_start = time.perf_counter()
     mesh = QUICK_MESH if quick else PAPER_MESH
@@ -1643,7 +1643,7 @@ def run_paper(outdir: Path, quick: bool = False, jobs: int = 2, quiet: bool = Fa
 
 
 def _warm_up_matplotlib() -> None:
-    from .plotting import _new_figure
+    from ...plotting import _new_figure
 
     fig = _new_figure((1, 1))
     ax = fig.add_subplot()
@@ -1653,7 +1653,7 @@ def _warm_up_matplotlib() -> None:
 
 
 def cmd_paper(args) -> int:
-    from .cli import EXIT_NO_CONVERGENCE, EXIT_OK, UsageError, prepare_outdir
+    from ...cli import EXIT_NO_CONVERGENCE, EXIT_OK, UsageError, prepare_outdir
 
     t0 = time.perf_counter()
     if args.jobs < 1:

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from .contact import BRANCH_MARGIN, SLIP, STICK, classify, signorini_projection
+from ..contact.laws import BRANCH_MARGIN, SLIP, STICK, classify, signorini_projection
 from .newton import EPS, ROUNDING, ContactLine, StepSolver
 
 

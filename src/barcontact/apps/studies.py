@@ -22,9 +22,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .contact import SEPARATED, SLIP, STICK, law_weights
-from .mesh import Grid
-from .problem import Contact, Friction, Geometry, Load, Mesh, Model, Obstacle, Problem
+from ..contact.laws import SEPARATED, SLIP, STICK, law_weights
+from ..fem.grid import Grid
+from ..problem import Contact, Friction, Geometry, Load, Mesh, Model, Obstacle, Problem
 
 H0, NY0 = 0.05, 24
 RATIOS = (0.2, 0.1, 0.05, 0.02, 0.01)
@@ -103,7 +103,7 @@ def _slope(x, y) -> float:
 
 def run_study(outdir: Path, quiet: bool = False, ratios=RATIOS, nx: int = 128) -> dict:
     """Solve every pair, write model-validity.csv / .md / .png in outdir; returns rows."""
-    from . import solve
+    from .. import solve
 
     rows = []
     cases = [(r, o, mu) for o in ("planar", "circular") for mu in MUS for r in ratios]
@@ -141,8 +141,8 @@ def free_bending(ratios, nx: int = 128) -> list[dict]:
     In thin-beam bending σ_yy ≈ 0, so plane strain bends with E' = E/(1 − ν²); the bar
     model forbids ε_yy (w does not depend on y) and bends with E1 = λ + 2δ.  The ratio
     of deflections should tend to E'/E1 = (1 − 2ν)/(1 − ν)² as h/L → 0."""
-    from . import solve
-    from .problem import TimeGrid
+    from .. import solve
+    from ..problem import TimeGrid
 
     out = []
     for r in ratios:
@@ -277,7 +277,7 @@ def register(subparsers) -> None:
 
 
 def _cmd(args) -> int:
-    from .cli import prepare_outdir
+    from ..cli import prepare_outdir
 
     prepare_outdir(args.output, args.overwrite)
     kw = {"ratios": (0.1, 0.02), "nx": 32} if args.quick else {}

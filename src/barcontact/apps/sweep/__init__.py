@@ -44,9 +44,9 @@ from typing import Any, Iterable
 
 import numpy as np
 
-from .config import SCHEMA, ConfigError, parse_config, read_toml
-from .problem import Problem
-from .results import atomic_write_text
+from ...config import SCHEMA, ConfigError, parse_config, read_toml
+from ...problem import Problem
+from ...results import atomic_write_text
 
 log = logging.getLogger(__name__)
 
@@ -367,7 +367,7 @@ def write_run_files(result, run_dir: Path, config_text: str | None = None) -> No
     marks the run directory complete.  config_text (the run's merged config) is stored in
     results.h5 and as config.toml, so ``barcontact run runs/<id>/config.toml`` repeats it.
     """
-    from .h5io import write_outputs
+    from ...io.hdf5 import write_outputs
 
     if run_dir.exists():
         shutil.rmtree(run_dir)
@@ -379,8 +379,8 @@ def write_run_files(result, run_dir: Path, config_text: str | None = None) -> No
 
 def contact_weights(problem: Problem) -> np.ndarray:
     """c_i at bottom nodes 0..nx: the law weights of the contact line."""
-    from .contact import law_weights
-    from .mesh import Grid
+    from ...contact.laws import law_weights
+    from ...fem.grid import Grid
 
     return law_weights(Grid(problem.geometry, problem.mesh), problem.contact.law)
 
@@ -557,7 +557,7 @@ def import_distributed():
     try:
         import distributed
     except ImportError:
-        from .cli import UsageError
+        from ...cli import UsageError
 
         raise UsageError(DASK_HINT) from None
     return distributed
@@ -592,7 +592,7 @@ class DaskEngine:
         for name in ("distributed", "dask"):
             logging.getLogger(name).setLevel(level)
         distributed = import_distributed()
-        from .cli import UsageError
+        from ...cli import UsageError
 
         self.distributed = distributed
         self.quiet = verbose == 0
@@ -716,7 +716,7 @@ def _same_sweep(old: dict, new: dict) -> bool:
 
 
 def cmd_sweep(args) -> int:
-    from .cli import UsageError, prepare_outdir
+    from ...cli import UsageError, prepare_outdir
 
     t_start = time.perf_counter()
     base, keys, zip_, runs = plan(args.config, args.sets, args.zip)
