@@ -9,19 +9,13 @@ True
 
 from __future__ import annotations
 
-from importlib.metadata import PackageNotFoundError, version
-
 from .config import ConfigError, load_config, parse_config
 from .problem import (Contact, Friction, Geometry, Load, Material, Mesh, Obstacle, Problem,
                       SolverOptions, TimeGrid)
 from .results import Result
 from .io.hdf5 import read_result, write_result
-from .many import solve_many
-
-try:
-    __version__ = version("barcontact")
-except PackageNotFoundError:  # running from a source tree
-    __version__ = "0+unknown"
+from .many import solve_each, solve_many
+from ._version import __version__
 
 
 def solve(problem: Problem, on_step=None) -> Result:
@@ -39,6 +33,6 @@ def solve(problem: Problem, on_step=None) -> Result:
 __all__ = [
     "Contact", "ConfigError", "Friction", "Geometry", "Load", "Material", "Mesh", "Obstacle",
     "Problem", "Result", "SolverOptions", "TimeGrid", "load_config", "parse_config", "read_result",
-    "solve", "solve_many", "write_result",
+    "solve", "solve_each", "solve_many", "write_result",
     "__version__",
 ]

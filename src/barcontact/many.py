@@ -1,8 +1,8 @@
-"""``solve_many``: several runs that share one discretisation set-up (issue 4)."""
+"""``solve_many`` and ``solve_each``: several runs that share one discretisation set-up."""
 
 from __future__ import annotations
 
-from typing import Iterable, Mapping
+from typing import Iterable, Mapping, Sequence
 
 from .problem import Problem
 from .results import Result
@@ -28,18 +28,46 @@ def solve_many(problem: Problem, overrides: Iterable[Mapping[str, object]]) -> l
     >>> [r.converged for r in rs]
     [True, True]
     """
+    probs = [problem.with_values(**dict(ov)) if ov else problem for ov in overrides]
+    return solve_each(probs)
+
+
+def _run(prob: Problem, disc) -> Result:
+    from .stepping import run
+
+    return run(prob, discretization=disc)
+
+
+def solve_each(problems: Sequence[Problem]) -> list[Result]:
+    """Solve each problem and return the Results in the same order.
+
+    Problems that share geometry, material and mesh share the fast path's set-up (see
+    :func:`solve_many`).  A problem the fast path does not serve (``linear`` other than
+    ``"direct"``, the plane-strain model, the rigid ``"signorini"`` law: see
+    ``stepping.uses_fast_path``) is solved alone, exactly as ``stepping.run`` would;
+    that is the only fallback, and any exception of a solve propagates.
+
+    Parameters
+    ----------
+    problems : sequence of Problem
+        Any problems; they need not differ only in a few values.
+
+    Returns
+    -------
+    list of Result
+        ``results[k]`` equals ``stepping.run(problems[k])``.
+    """
     from .solvers.condensed import FastShared
-    from .stepping import Discretization, run, uses_fast_path
+    from .stepping import Discretization, uses_fast_path
 
     shared: dict[tuple, FastShared] = {}
     results = []
-    for ov in overrides:
-        prob = problem.with_values(**dict(ov)) if ov else problem
+    for prob in problems:
         disc = Discretization(prob)
         if uses_fast_path(disc):
             key = FastShared.key_of(prob)
             if key not in shared:
                 shared[key] = FastShared.build(disc)
             disc.fast_shared = shared[key]
-        results.append(run(prob, discretization=disc))
+        results.append(_run(prob, disc))
     return results

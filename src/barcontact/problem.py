@@ -210,6 +210,27 @@ class Problem:
         """A copy with whole sections replaced, e.g. ``p.replace(contact=Contact(1e3))``."""
         return dataclasses.replace(self, **sections)
 
+    def diff(self, other: "Problem") -> dict:
+        """The fields in which ``other`` differs from this problem.
+
+        Returns
+        -------
+        dict
+            Dotted names ``"section.key"`` → ``(value here, value in other)``, in field
+            order; empty when the problems are equal.  ``self.with_values(**{k: b for k,
+            (a, b) in d.items()}) == other``.
+        """
+        out = {}
+        for sec in dataclasses.fields(self):
+            a, b = getattr(self, sec.name), getattr(other, sec.name)
+            if a == b:
+                continue
+            for f in dataclasses.fields(a):
+                va, vb = getattr(a, f.name), getattr(b, f.name)
+                if va != vb:
+                    out[f"{sec.name}.{f.name}"] = (va, vb)
+        return out
+
     def with_values(self, **dotted) -> "Problem":
         """A copy with single fields replaced by dotted names, e.g.
         ``p.with_values(**{"contact.stiffness": 1e3, "friction.coefficient": 0.0})``."""

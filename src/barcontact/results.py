@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -46,6 +47,61 @@ class StepRecord:
     #: in, so that an ``on_step`` callback (checkpoints) sees them.
     bisections: list | None = None
     v: np.ndarray | None = None
+
+
+@dataclass(frozen=True)
+class ContactZones:
+    """Where the stick, slip and separated bottom nodes lie at one stored step.
+
+    The contact zone runs from the first to the last node in contact; x_first, x_last
+    (m) are NaN when no node is in contact.  ``runs`` lists the maximal runs of equal
+    status inside it as (status name, x of the first node (m), x of the last (m), number
+    of nodes).  stick_at_right: the stick nodes form one block that ends at the right
+    end of the contact zone; slip_left_of_stick: every slip node lies left of every
+    stick node; stick_centroid: the mean x of the stick nodes as a fraction of the
+    contact zone (0 left end, 1 right end; NaN without stick nodes); stick_fraction:
+    stick nodes / contact nodes.
+    """
+
+    n_contact: int
+    n_stick: int
+    n_slip: int
+    n_separated: int
+    runs: list = field(default_factory=list)
+    x_first: float = math.nan
+    x_last: float = math.nan
+    stick_at_right: bool = False
+    slip_left_of_stick: bool = False
+    stick_centroid: float = math.nan
+    stick_fraction: float = 0.0
+
+    @classmethod
+    def of(cls, status: np.ndarray, x: np.ndarray) -> "ContactZones":
+        """The zones of a status vector (0 separated, 1 stick, 2 slip) at nodes x (m)."""
+        st, x = np.asarray(status), np.asarray(x)
+        contact = np.flatnonzero(st != SEPARATED)
+        stick = np.flatnonzero(st == STICK)
+        slip = np.flatnonzero(st == SLIP)
+        counts = dict(n_contact=int(contact.size), n_stick=int(stick.size),
+                      n_slip=int(slip.size), n_separated=int(np.count_nonzero(st == SEPARATED)))
+        if contact.size == 0:
+            return cls(**counts)
+        i0, i1 = int(contact[0]), int(contact[-1])
+        runs, start = [], i0
+        for i in range(i0 + 1, i1 + 2):
+            if i == i1 + 1 or st[i] != st[start]:
+                runs.append((STATUS_NAMES[st[start]], float(x[start]), float(x[i - 1]),
+                             i - start))
+                start = i
+        span = max(x[i1] - x[i0], 1e-300)
+        return cls(
+            **counts, runs=runs, x_first=float(x[i0]), x_last=float(x[i1]),
+            stick_at_right=bool(stick.size and st[i1] == STICK
+                                and np.all(st[stick[0]:i1 + 1] == STICK)),
+            slip_left_of_stick=bool(stick.size and slip.size and slip.max() < stick.min()),
+            stick_centroid=(float((x[stick].mean() - x[i0]) / span) if stick.size
+                            else math.nan),
+            stick_fraction=float(stick.size / contact.size))
 
 
 _STACKED = ("u", "w", "penetration", "pressure", "traction", "status", "stress", "v")
@@ -139,6 +195,37 @@ class Result:
         out["rounding_limited_steps"] = [n for n, f in zip(self.steps, self.rounding_limited) if f]
         out["max_relative_residual"] = max((r[-1] for r in self.residuals if r), default=None)
         return out
+
+    def law_weights(self) -> np.ndarray:
+        """c_i of the contact law at each bottom node (m for the distributed and
+        Signorini laws, 1 for the nodal law; docs/model.md)."""
+        from .contact.laws import law_weights
+        from .fem.models import model_for
+
+        prob = self.problem
+        return law_weights(model_for(prob).grid_class(prob.geometry, prob.mesh),
+                           prob.contact.law)
+
+    def nodal_contact_forces(self, index: int = -1) -> np.ndarray:
+        """The nodal contact forces c_i p_i (N/m per unit depth) at a stored step.
+
+        The one contact quantity the three laws share: under the nodal law p_i is
+        already a force (c_i = 1), under the distributed and Signorini laws a pressure
+        (c_i = ω_i, the trapezoidal weight).
+        """
+        return self.law_weights() * np.asarray(self.records["pressure"][index])
+
+    def contact_force(self) -> np.ndarray:
+        """The total contact force Σ_i c_i p_i (N/m per unit depth) at every stored
+        step, shape (n_steps,); see :meth:`nodal_contact_forces`."""
+        if not self.records["pressure"]:
+            return np.zeros(0)
+        return np.sum(self.law_weights() * np.stack(self.records["pressure"]), axis=1)
+
+    def zones(self, step: int = -1) -> ContactZones:
+        """The stick / slip / separated zones of the bottom nodes at a stored step
+        (an index into the converged steps; default the last)."""
+        return ContactZones.of(self.records["status"][step], self.x)
 
     def contact_rows(self, index: int = -1) -> list[dict]:
         """One dict per bottom node at a stored step (default: the last)."""
