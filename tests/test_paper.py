@@ -242,33 +242,28 @@ def test_rate_against_signorini_from_contact_csv(contact, law):
 
 def test_signorini_study_measures_first_order():
     """paper.signorini_study itself, on the quick mesh (planar; 19 solves, ~1 s)."""
-    import barcontact
+    from barcontact.many import solve_each
 
     obs = "planar"
     sig = paper.signorini_case(obs)
-    base = paper.Case(obs, "nodal", 1.0)
-    cs = [paper.Case(obs, law, s) for law in paper.LAWS for s in paper.LIMIT_STIFFNESS]
-    pb = base.problem(paper.QUICK_MESH)
-    rs = barcontact.solve_many(pb, [paper._problem_diff(pb, c.problem(paper.QUICK_MESH))
-                                    for c in cs])
-    results = dict(zip(cs, rs))
-    results[sig] = barcontact.solve(sig.problem(paper.QUICK_MESH))
+    cs = [sig] + [paper.Case(obs, law, s) for law in paper.LAWS for s in paper.LIMIT_STIFFNESS]
+    results = dict(zip(cs, solve_each([c.problem(paper.QUICK_MESH) for c in cs])))
     assert all(r.converged for r in results.values())
     st = paper.signorini_study(results, obs)
-    assert st["max_penetration"] <= st["penetration_bound"]
+    assert st.max_penetration <= st.penetration_bound
     for law in paper.LAWS:
-        e = st["laws"][law]
-        assert e["n_fit"] >= 2 and e["fit_hi"] == 1e8 and e["fit_lo"] >= 1e3, (law, e)
-        assert not e["fallback"]
-        assert bool(np.all(e["same"][paper.LIMIT_STIFFNESS.index(e["fit_lo"]):]))
-        for k in ("slope_d_l2", "slope_f_l2", "slope_d_inf", "slope_f_inf"):
-            assert -1.3 <= e[k] <= -0.7, (law, k, e[k])
+        e = st.laws[law]
+        assert e.n_fit >= 2 and e.fit_hi == 1e8 and e.fit_lo >= 1e3, (law, e)
+        assert not e.fallback
+        assert bool(np.all(e.same[paper.LIMIT_STIFFNESS.index(e.fit_lo):]))
+        for k in ("d_l2", "f_l2", "d_inf", "f_inf"):
+            assert -1.3 <= e.slope[k] <= -0.7, (law, k, e.slope[k])
         # the differences fall monotonically over the whole range of λ_nc
-        assert np.all(np.diff(e["d_l2"]) < 0), (law, e["d_l2"])
+        assert np.all(np.diff(e.d_l2) < 0), (law, e.d_l2)
     # the nodal contact forces: c_i = 1 (nodal) against ω_i p (Signorini) add up to the same
-    f_s = paper.contact_force(results[sig])
-    f_n = paper.contact_force(results[paper.Case(obs, "nodal", 1e8)])
-    assert np.sum(f_n) == pytest.approx(np.sum(f_s), rel=1e-5)
+    f_s = results[sig].contact_force()[-1]
+    f_n = results[paper.Case(obs, "nodal", 1e8)].contact_force()[-1]
+    assert f_n == pytest.approx(f_s, rel=1e-5)
 
 
 def test_asymptotic_range_is_taken_from_the_data():
@@ -276,13 +271,13 @@ def test_asymptotic_range_is_taken_from_the_data():
     # straight (slope −1) from 1e4 on, bent before
     err = np.where(lam >= 1e4, 1.0 / lam, 1e-4 * (1e4 / lam) ** 0.3)
     same = lam >= 1e2
-    assert paper._asymptotic_range(lam, same, [err]) == (1e4, 1e8, False)
+    assert paper.asymptotic_range(lam, same, [err]) == (1e4, 1e8, False)
     # the status decides when it is found later than the straight part
     same = lam >= 1e6
-    assert paper._asymptotic_range(lam, same, [err]) == (1e6, 1e8, False)
+    assert paper.asymptotic_range(lam, same, [err]) == (1e6, 1e8, False)
     # a status never found: the two largest, flagged
     same = np.zeros(lam.size, bool)
-    assert paper._asymptotic_range(lam, same, [err]) == (1e7, 1e8, True)
+    assert paper.asymptotic_range(lam, same, [err]) == (1e7, 1e8, True)
 
 
 # ------------------------------------------------------------------------- images
@@ -324,17 +319,45 @@ def test_existing_outdir_is_refused_with_exit_code_2(run):
 
 
 def test_quiet_progress_writes_nothing():
+    from barcontact.cli.paper import Progress
+
+    def event(k):
+        return paper.PaperProgress("case", k, 3, f"[{k}/3] cases solved; last: x")
+
     buf = io.StringIO()
-    prog = paper.Progress(3, quiet=True, stream=buf)
+    prog = Progress(quiet=True, stream=buf)
     prog.message("x")
-    prog.step("case")
+    prog(event(1))
     prog.close()
     assert buf.getvalue() == ""
     loud = io.StringIO()
-    prog = paper.Progress(3, quiet=False, stream=loud)
-    prog.step("a")
-    prog.step("b")
-    assert "[2/3] cases solved" in loud.getvalue()
+    prog = Progress(quiet=False, stream=loud)
+    prog(event(1))
+    prog(event(2))
+    assert "barcontact paper: [2/3] cases solved" in loud.getvalue()
+
+
+def test_the_app_imports_neither_the_cli_nor_the_package_root_nor_matplotlib():
+    code = ("import sys; import barcontact.apps.paper; "
+            "print(sorted(m for m in sys.modules if m.startswith('barcontact.cli') "
+            "or m == 'matplotlib'))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert out.returncode == 0 and out.stdout.strip() == "[]", out
+    src = Path(paper.__file__).parent
+    for path in src.glob("*.py"):
+        text = path.read_text()
+        for bad in ("from ...cli", "import barcontact", "from ... import", "os.environ"):
+            assert bad not in text, (path.name, bad)
+
+
+def test_bad_jobs_is_a_paper_error_and_a_one_line_cli_error(tmp_path):
+    with pytest.raises(paper.PaperError, match="^jobs: must be at least 1, got 0$"):
+        paper.run_paper(tmp_path, quick=True, jobs=0)
+    assert list(tmp_path.iterdir()) == []
+    proc = _cli("paper", "--quick", "-j", "0", "-o", str(tmp_path / "out"))
+    assert proc.returncode == 2
+    assert proc.stderr == "barcontact: error: --jobs: must be at least 1, got 0\n"
+    assert not (tmp_path / "out").exists()
 
 
 def test_each_case_is_solved_once():
@@ -360,16 +383,12 @@ def test_solve_many_overrides_rebuild_every_problem():
     cases = paper.distinct_cases(paper.plan())
     probs = [c.problem(paper.QUICK_MESH) for c in cases]
     for p in probs:
-        assert probs[0].with_values(**paper._problem_diff(probs[0], p)) == p
+        assert probs[0].with_values(**{k: b for k, (_, b) in probs[0].diff(p).items()}) == p
 
 
-def test_chunks_cover_every_case_once(monkeypatch):
-    import barcontact
-
+def test_chunks_cover_every_case_once():
     cases = paper.distinct_cases(paper.plan())
-    assert paper.make_chunks(cases, 2) == [(c,) for c in cases] or hasattr(barcontact,
-                                                                          "solve_many")
-    monkeypatch.setattr(barcontact, "solve_many", lambda base, overrides: [], raising=False)
+    assert paper.make_chunks(cases, 0) == [(c,) for c in cases]
     chunks = paper.make_chunks(cases, 2)
     assert 1 < len(chunks) <= 6
     flat = [c for ch in chunks for c in ch]

@@ -68,7 +68,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 #: Modules that add their own subcommand; each defines ``register(subparsers)``.
-_COMMAND_MODULES = ("barcontact.apps.paper", "barcontact.cli.plot", "barcontact.apps.sweep",
+_COMMAND_MODULES = ("barcontact.cli.paper", "barcontact.cli.plot", "barcontact.apps.sweep",
                     "barcontact.apps.studies")
 
 
