@@ -1,4 +1,4 @@
-"""Frozen dataclasses that describe one barcontact problem (paper §2-3, MODEL-NOTES.md).
+"""Frozen dataclasses that describe one barcontact problem (paper §2-3, docs/model.md).
 
 A :class:`Problem` is pure data: every number in SI units, no behaviour beyond derived
 quantities (Lamé constants, time grid).  ``config.py`` builds it from TOML; users may
@@ -18,7 +18,7 @@ from typing import Callable
 
 import numpy as np
 
-#: The normal-compliance laws of MODEL-NOTES.md.
+#: The normal-compliance laws of docs/model.md.
 CONTACT_LAWS = ("distributed", "nodal", "signorini")
 #: The foundation shapes.
 OBSTACLE_KINDS = ("planar", "circular", "table")
@@ -112,7 +112,7 @@ class Load:
 
 @dataclass(frozen=True)
 class Obstacle:
-    """The foundation y = Ψ(x) (MODEL-NOTES.md).
+    """The foundation y = Ψ(x) (docs/model.md).
 
     kind: ``"planar"`` (Ψ = level), ``"circular"`` (upper arc of the circle with
     ``center`` (m) and ``radius`` (m)), ``"table"`` (piecewise linear through the points
