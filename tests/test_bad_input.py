@@ -196,8 +196,10 @@ def test_existing_outdir_without_overwrite(tmp_path):
     rc, _, err = run_cli("run", cfg, "-o", out)
     assert rc == 2 and len(err.splitlines()) == 1 and "--overwrite" in err
     assert (out / "keep.txt").read_text() == "mine"  # untouched
+    # not a barcontact output: --overwrite does not delete it either
     rc, _, err = run_cli("run", cfg, "-o", out, "--overwrite", "-q")
-    assert rc == 0 and not (out / "keep.txt").exists()
+    assert rc == 2 and len(err.splitlines()) == 1 and "keep.txt" in err
+    assert (out / "keep.txt").read_text() == "mine"
 
 
 def test_bad_input_keeps_an_existing_outdir_with_overwrite(tmp_path):

@@ -186,7 +186,9 @@ def test_existing_outdir_needs_overwrite(tmp_path):
     assert proc.returncode == 2
     assert len(proc.stderr.strip().splitlines()) == 1
     assert (out / "keep.txt").exists()
-    proc = barcontact("run", cfg, "-o", out, "--overwrite", "--quiet")
+    (out / "keep.txt").unlink()
+    assert barcontact("run", cfg, "-o", out, "--quiet").returncode == 0  # empty: used
+    proc = barcontact("run", cfg, "-o", out, "--overwrite", "--quiet")  # ours: replaced
     assert proc.returncode == 0, proc.stderr
     assert (out / "summary.json").exists()
 

@@ -1,18 +1,24 @@
 """Command line: ``barcontact run CONFIG.toml -o OUTDIR``, and the other subcommands.
 
-Exit codes: 0 success, 2 bad input (one line on stderr, nothing written), 3 a step did
-not converge (the completed steps are written and the summary says why).
+Exit codes: 0 success, 2 bad input (one line on stderr, nothing written; an OUTDIR that
+is not barcontact's to replace or is in use by another process counts as bad input), 3 a
+step did not converge (the completed steps are written and the summary says why), 4 an
+output could not be written (disk full, quota, I/O error: one line on stderr, no
+temporary file left, the completed steps kept), 128 + N on signal N (130 Ctrl-C, 143
+SIGTERM, 129 SIGHUP: one line naming --resume where the command has it, the completed
+steps kept, temporaries removed).
 """
 
 from __future__ import annotations
 
 import argparse
 import logging
-import shutil
+import signal
 import sys
+import threading
 from pathlib import Path
 
-EXIT_OK, EXIT_INPUT, EXIT_NO_CONVERGENCE = 0, 2, 3
+EXIT_OK, EXIT_INPUT, EXIT_NO_CONVERGENCE, EXIT_WRITE = 0, 2, 3, 4
 
 
 class UsageError(Exception):
@@ -71,27 +77,45 @@ def build_parser() -> argparse.ArgumentParser:
 _COMMAND_MODULES = ("paper", "plotcmd", "sweep", "study")
 
 
-def check_outdir(path: Path, overwrite: bool, resumable: bool = False) -> None:
-    """Refuse an existing OUTDIR unless overwrite, without touching anything.
+def check_outdir(path: Path, overwrite: bool, resumable: bool = False,
+                 config: Path | None = None) -> str:
+    """Refuse an OUTDIR that must not be used or replaced, without touching anything
+    (rules: :mod:`barcontact.outdir`); returns "create", "use" or "replace".
     resumable: the command has --resume, so the message offers it."""
-    if path.exists() and not overwrite:
-        hint = " (or --resume to continue its run)" if resumable else ""
-        raise UsageError(f"output: {path} exists; use --overwrite to replace it{hint}")
+    from .outdir import OutdirError, check
 
-
-def prepare_outdir(path: Path, overwrite: bool, resumable: bool = False) -> None:
-    """Refuse an existing OUTDIR unless overwrite, then (re)create it empty; called only
-    after input validation."""
-    check_outdir(path, overwrite, resumable)
     try:
-        if path.exists():
-            if path.is_dir():
-                shutil.rmtree(path)
-            else:
-                path.unlink()
-        path.mkdir(parents=True)
-    except OSError as exc:
-        raise UsageError(f"output: cannot create {path} ({exc.strerror})") from None
+        return check(path, overwrite, resumable, config)
+    except OutdirError as exc:
+        raise UsageError(str(exc)) from None
+
+
+def prepare_outdir(path: Path, overwrite: bool, resumable: bool = False,
+                   command: str = "run", config: Path | None = None):
+    """Make OUTDIR an empty directory marked as ``command``'s output and locked by this
+    process until the command ends; called only after input validation.
+
+    Refuses (UsageError, exit code 2) a symlink, a non-directory, a non-empty directory
+    that is not a barcontact output, one holding files barcontact did not write, ``/``,
+    the home folder, the working directory or an ancestor of it or of ``config``, and an
+    OUTDIR in use by another process.  Returns the :class:`barcontact.outdir.Lock`."""
+    from .outdir import OutdirError, prepare
+
+    try:
+        return prepare(path, command, overwrite, resumable, config)
+    except OutdirError as exc:
+        raise UsageError(str(exc)) from None
+
+
+def resume_outdir(path: Path, command: str):
+    """Lock the OUTDIR of an earlier ``command`` run for --resume (it must hold the
+    barcontact marker) and remove the temporaries a killed run left there."""
+    from .outdir import OutdirError, open_existing
+
+    try:
+        return open_existing(path, command)
+    except OutdirError as exc:
+        raise UsageError(str(exc)) from None
 
 
 class Progress:
@@ -138,6 +162,7 @@ def cmd_run(args) -> int:
     if args.resume:
         if args.overwrite:
             raise UsageError("--resume and --overwrite exclude each other")
+        resume_outdir(out, "run")
         stored = _stored_run(out, problem, read_result, ResultsFileError)
         acc = _restart_point(stored)
         done = len(acc.steps)
@@ -153,7 +178,7 @@ def cmd_run(args) -> int:
         original = read_stored_config(out / H5_NAME)
         writer = ResultsWriter.from_result(out, acc, text if original is None else original)
     else:
-        prepare_outdir(out, args.overwrite, resumable=True)
+        prepare_outdir(out, args.overwrite, resumable=True, config=args.config)
         grid = Grid(problem.geometry, problem.mesh)
         g = gap(problem.obstacle, grid.x, problem.geometry.half_thickness)
         acc = Result.empty(problem, grid, g)
@@ -301,8 +326,56 @@ class _CliLogging:
         return False
 
 
+class Interrupted(KeyboardInterrupt):
+    """SIGTERM or SIGHUP, turned into the KeyboardInterrupt of Ctrl-C so that every
+    ``finally`` and temporary-file cleanup runs as for Ctrl-C."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+
+
+class _Signals:
+    """SIGTERM and SIGHUP raise :class:`Interrupted` while a command runs; the previous
+    handlers are restored on exit (main() may run in an embedding process)."""
+
+    SIGNALS = (signal.SIGTERM, signal.SIGHUP)
+
+    def __enter__(self):
+        self.saved = {}
+        if threading.current_thread() is threading.main_thread():
+            for sig in self.SIGNALS:
+                self.saved[sig] = signal.signal(sig, self._raise)
+        return self
+
+    @staticmethod
+    def _raise(signum, frame):
+        raise Interrupted(signum)
+
+    def __exit__(self, *exc):
+        for sig, handler in self.saved.items():
+            signal.signal(sig, handler)
+        return False
+
+
+def _interrupt_message(args, exc: KeyboardInterrupt) -> tuple[str, int]:
+    """The one line printed for Ctrl-C / SIGTERM / SIGHUP and the exit code 128 + N."""
+    signum = getattr(exc, "signum", signal.SIGINT)
+    name = signal.Signals(signum).name
+    out = getattr(args, "output", None)
+    if hasattr(args, "resume") and out is not None:
+        what = (f"; the completed steps are kept in {out}; continue with the same "
+                f"command and --resume")
+    elif out is not None:
+        what = f"; {out} is incomplete (run the command again with --overwrite)"
+    else:
+        what = ""
+    return f"barcontact: interrupted by {name}{what}", 128 + signum
+
+
 def main(argv: list[str] | None = None) -> int:
     from .config import ConfigError
+    from .outdir import release_all
 
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -310,15 +383,28 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help()
         return EXIT_INPUT
     try:
-        with _CliLogging(getattr(args, "verbose", 0)):
-            return args.handler(args)
+        with _Signals(), _CliLogging(getattr(args, "verbose", 0)):
+            try:
+                return args.handler(args)
+            finally:
+                release_all()  # temporaries removed, lock dropped, however it ended
     except (ConfigError, UsageError) as exc:
         # one line, always: a message can quote a multi-line value
         print(f"barcontact: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return EXIT_INPUT
-    except KeyboardInterrupt:
-        print("barcontact: interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:
+        message, code = _interrupt_message(args, exc)
+        print(message, file=sys.stderr)
+        return code
+    except OSError as exc:
+        # Input files are read (and their errors reported) before anything is written,
+        # so an OSError here is a failed write: disk full, quota, read-only, I/O error.
+        where = exc.filename or getattr(args, "output", None) or "output"
+        kept = "; the completed steps are kept (continue with --resume)" \
+            if hasattr(args, "resume") else ""
+        print(f"barcontact: error: output: could not write {where}: "
+              f"{exc.strerror or exc}{kept}", file=sys.stderr)
+        return EXIT_WRITE
 
 
 if __name__ == "__main__":

@@ -252,7 +252,6 @@ class ResultsWriter:
         self.times: list[tuple[int, float]] = []
         self._grids: list[tuple[str, str]] = []  # XDMF fragments per step, made once
         self.solve_time_s = 0.0
-        remove_stale_temporaries(self.outdir)
         with _Replace(self.h5, copy=False) as f:
             _write_header(f, problem, x, y, gap, config_text)
             if result is not None:
@@ -301,7 +300,9 @@ class ResultsWriter:
 
 def remove_stale_temporaries(outdir) -> list[Path]:
     """Delete the hidden temporary files (``.results.h5.*.tmp`` etc.) that a killed run
-    leaves in OUTDIR; the files they were to replace are intact.  Returns them."""
+    leaves in OUTDIR; the files they were to replace are intact.  Returns them.  Call it
+    only while holding the OUTDIR lock (``barcontact.outdir.Lock``): a live process's
+    temporaries have the same names."""
     gone = []
     for name in (H5_NAME, XDMF_NAME, "summary.json", "contact.csv"):
         for tmp in Path(outdir).glob(f".{name}.*.tmp"):

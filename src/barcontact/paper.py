@@ -35,7 +35,7 @@ import numpy as np
 
 from .contact import SEPARATED, SLIP, STATUS_NAMES, STICK
 from .problem import Problem
-from .results import atomic_write_text
+from .results import atomic_write_text, save_figure
 
 # ----------------------------------------------------------------------- the data
 #: The paper's mesh, h_x = 1/128 and h_y = 1/240 on a bar 2h = 0.1 m thick.
@@ -587,7 +587,7 @@ def draw_single(result, n: int, law: str, path: Path, dpi: int = DPI) -> None:
     fig = plot_deformed(result, title=(
         f"Fig. {n} reproduced: {obs} obstacle, μ = {mu:g}, λ_nc = {FIG_STIFFNESS:g}, "
         f"t = {result.times[-1]:.3g} s — {_law_title(law)}"))
-    fig.savefig(path, dpi=dpi)
+    save_figure(fig, path, dpi=dpi)
 
 
 def draw_panels(results_by_lam: list, n: int, law: str, path: Path, dpi: int = DPI) -> None:
@@ -602,7 +602,7 @@ def draw_panels(results_by_lam: list, n: int, law: str, path: Path, dpi: int = D
     fig.suptitle(f"Fig. {n} reproduced: {PANEL_FIGS[n]} obstacle, μ = {MU:g}, final time "
                  f"t = {results_by_lam[0].times[-1]:.3g} s — {_law_title(law)}", fontsize=11)
     fig.legend(handles=legend_handles(), loc="lower center", ncol=5, fontsize=8)
-    fig.savefig(path, dpi=dpi)
+    save_figure(fig, path, dpi=dpi)
 
 
 def draw_table1(rows: list[dict], path: Path, dpi: int = DPI) -> None:
@@ -625,7 +625,7 @@ def draw_table1(rows: list[dict], path: Path, dpi: int = DPI) -> None:
     ax.set_title("Table 1: max. penetration against λ_nc, μ = 0.4", fontsize=10)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
-    fig.savefig(path, dpi=dpi)
+    save_figure(fig, path, dpi=dpi)
 
 
 def draw_limit(studies: dict, results: dict, path: Path, dpi: int = DPI) -> None:
@@ -665,7 +665,7 @@ def draw_limit(studies: dict, results: dict, path: Path, dpi: int = DPI) -> None
         for a in (a1, a2, ax):
             a.grid(alpha=0.3)
     fig.suptitle(f"λ_nc → ∞ study, {PRIMARY_LAW} law, μ = {MU:g}", fontsize=11)
-    fig.savefig(path, dpi=dpi)
+    save_figure(fig, path, dpi=dpi)
 
 
 _SERIES = {("planar", "nodal"): ("C0", "-o"), ("circular", "nodal"): ("C1", "-s"),
@@ -699,7 +699,7 @@ def draw_signorini(studies: dict, path: Path, dpi: int = DPI) -> None:
         ax.legend(fontsize=7)
     fig.suptitle(f"Normal compliance against the rigid (Signorini) limit, μ = {MU:g}, "
                  f"t = T; filled: the fitted, asymptotic range", fontsize=11)
-    fig.savefig(path, dpi=dpi)
+    save_figure(fig, path, dpi=dpi)
 
 
 def draw_profiles(profiles: dict, path: Path, dpi: int = DPI) -> None:
@@ -728,7 +728,7 @@ def draw_profiles(profiles: dict, path: Path, dpi: int = DPI) -> None:
             ax.legend(fontsize=7)
     fig.suptitle(f"Contact-force profiles at t = T, μ = {MU:g} (nodal law: c_i = 1; "
                  f"distributed and Signorini: c_i = ω_i)", fontsize=11)
-    fig.savefig(path, dpi=dpi)
+    save_figure(fig, path, dpi=dpi)
 
 
 def draw_history(ramp, const, path: Path, dpi: int = DPI) -> None:
@@ -739,7 +739,7 @@ def draw_history(ramp, const, path: Path, dpi: int = DPI) -> None:
                                                wspace=0.12))
     for ax, r in zip(axes, (ramp, const)):
         draw_status_map(ax, r)
-    fig.savefig(path, dpi=dpi)
+    save_figure(fig, path, dpi=dpi)
 
 
 def _draw_task(kind: str, args: tuple, path: str, dpi: int = DPI) -> str:
@@ -1658,7 +1658,7 @@ def cmd_paper(args) -> int:
     t0 = time.perf_counter()
     if args.jobs < 1:
         raise UsageError(f"--jobs: must be at least 1, got {args.jobs}")
-    prepare_outdir(args.output, args.overwrite)
+    prepare_outdir(args.output, args.overwrite, command="paper")
     out = run_paper(args.output, quick=args.quick, jobs=args.jobs, quiet=args.quiet)
     total = time.perf_counter() - t0
     if not args.quiet:

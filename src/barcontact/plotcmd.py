@@ -66,6 +66,7 @@ def cmd_plot(args) -> int:
 
     matplotlib.use("Agg")
     from . import plotting
+    from .results import save_figure
 
     written = []
     for name, draw in (
@@ -75,8 +76,10 @@ def cmd_plot(args) -> int:
             ("status-map.png", lambda: plotting.plot_status_map(result))):
         fig = draw()
         path = args.outdir / name
-        fig.savefig(path, dpi=150)
-        _close(fig)
+        try:
+            save_figure(fig, path, dpi=150)  # replaces a symlink there, never follows it
+        finally:
+            _close(fig)
         written.append(path)
         log.info("wrote %s", path)
     if not args.quiet:

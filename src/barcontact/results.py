@@ -174,14 +174,18 @@ def temp_file(path: Path) -> tuple[int, str]:
     raise FileExistsError(f"cannot create a temporary file beside {path}")
 
 
-def atomic_write_text(path: Path, text: str) -> None:
-    """Write text to a temporary file beside path, then rename it into place, so that a
-    reader never sees half a file."""
+def atomic_write(path: Path, write, binary: bool = False) -> None:
+    """Call ``write(fh)`` on a new temporary file beside path, then rename it over path.
+
+    A reader never sees half a file, a failed write (disk full, Ctrl-C) leaves the old
+    file and no temporary, and a symbolic link at path is replaced itself, never
+    followed: nothing is written outside path's directory.  Every output file of
+    barcontact goes through here (or, for HDF5, the same temp-and-rename in h5io)."""
     path = Path(path)
     fd, tmp = temp_file(path)
     try:
-        with os.fdopen(fd, "w", newline="") as fh:
-            fh.write(text)
+        with os.fdopen(fd, "wb" if binary else "w", **({} if binary else {"newline": ""})) as fh:
+            write(fh)
             fh.flush()
             os.fsync(fh.fileno())
         os.replace(tmp, path)
@@ -189,6 +193,19 @@ def atomic_write_text(path: Path, text: str) -> None:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    """Write text to path atomically (:func:`atomic_write`)."""
+    atomic_write(path, lambda fh: fh.write(text))
+
+
+def save_figure(fig, path: Path, **savefig_kw) -> None:
+    """``fig.savefig`` to path atomically (:func:`atomic_write`), in the format named by
+    path's suffix (png, pdf, svg)."""
+    path = Path(path)
+    atomic_write(path, lambda fh: fig.savefig(fh, format=path.suffix.lstrip(".") or "png",
+                                              **savefig_kw), binary=True)
 
 
 def write_summary(result: Result, path: Path) -> None:

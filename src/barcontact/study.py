@@ -25,6 +25,7 @@ import numpy as np
 from .contact import SEPARATED, SLIP, STICK, law_weights
 from .mesh import Grid
 from .problem import Contact, Friction, Geometry, Load, Mesh, Model, Obstacle, Problem
+from .results import atomic_write_text, save_figure
 
 H0, NY0 = 0.05, 24
 RATIOS = (0.2, 0.1, 0.05, 0.02, 0.01)
@@ -129,9 +130,9 @@ def run_study(outdir: Path, quiet: bool = False, ratios=RATIOS, nx: int = 128) -
     wr = csv.DictWriter(buf, fieldnames=list(rows[0]))
     wr.writeheader()
     wr.writerows(rows)
-    (outdir / "model-validity.csv").write_text(buf.getvalue())
+    atomic_write_text(outdir / "model-validity.csv", buf.getvalue())
     _plot(rows, outdir / "model-validity.png")
-    (outdir / "model-validity.md").write_text(_report(rows, wall, nx, free))
+    atomic_write_text(outdir / "model-validity.md", _report(rows, wall, nx, free))
     return {"rows": rows, "wall": wall, "free": free}
 
 
@@ -258,7 +259,7 @@ def _plot(rows, path: Path) -> None:
     axes[0].legend(fontsize=7)
     fig.suptitle("bar model against plane strain (QM6), same grid")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
 
 
 def register(subparsers) -> None:
@@ -279,7 +280,7 @@ def register(subparsers) -> None:
 def _cmd(args) -> int:
     from .cli import prepare_outdir
 
-    prepare_outdir(args.output, args.overwrite)
+    prepare_outdir(args.output, args.overwrite, command="study")
     kw = {"ratios": (0.1, 0.02), "nx": 32} if args.quick else {}
     t0 = time.perf_counter()
     run_study(args.output, quiet=args.quiet, **kw)

@@ -46,7 +46,7 @@ import numpy as np
 
 from .config import SCHEMA, ConfigError, parse_config, read_toml
 from .problem import Problem
-from .results import atomic_write_text
+from .results import atomic_write_text, save_figure
 
 log = logging.getLogger(__name__)
 
@@ -515,9 +515,7 @@ def plot_sweep(table: SweepTable, path: Path, metric: str = "max_penetration") -
         axes[0].text(0.5, 0.5, "no successful run", ha="center", va="center",
                      transform=axes[0].transAxes)
     fig.suptitle(f"{metric}: {len(ok)} of {len(table.runs)} runs ok", fontsize=10)
-    tmp = path.with_name(f".{path.name}.tmp")
-    fig.savefig(tmp, format="png", dpi=110)
-    os.replace(tmp, path)
+    save_figure(fig, path, dpi=110)
 
 
 class Progress:
@@ -716,7 +714,7 @@ def _same_sweep(old: dict, new: dict) -> bool:
 
 
 def cmd_sweep(args) -> int:
-    from .cli import UsageError, prepare_outdir
+    from .cli import UsageError, prepare_outdir, resume_outdir
 
     t_start = time.perf_counter()
     base, keys, zip_, runs = plan(args.config, args.sets, args.zip)
@@ -730,6 +728,7 @@ def cmd_sweep(args) -> int:
     manifest = _manifest(args.config, base, keys, zip_, runs)
     resuming = args.resume and out.exists()
     if resuming:
+        resume_outdir(out, "sweep")
         try:
             old = json.loads((out / "sweep.json").read_text())
         except (OSError, ValueError):
@@ -744,7 +743,8 @@ def cmd_sweep(args) -> int:
                               shared_output=args.shared_output))
     try:
         if not resuming:
-            prepare_outdir(out, args.overwrite, resumable=True)
+            prepare_outdir(out, args.overwrite, resumable=True, command="sweep",
+                           config=args.config)
             atomic_write_text(out / "sweep.json", json.dumps(manifest, indent=2) + "\n")
         (out / "runs").mkdir(exist_ok=True)
         table = SweepTable(out / "sweep.csv", runs, keys)

@@ -1,0 +1,295 @@
+"""OUTDIR safety: what barcontact may create, reuse, replace (``--overwrite``) or
+continue (``--resume``), and the lock that keeps two processes out of one OUTDIR.
+
+Rule.  barcontact writes the marker :data:`MARKER` (JSON: command, version, created)
+as the first file of every OUTDIR it creates.  ``--overwrite`` empties only a directory
+that holds the marker *and* whose every entry matches the names the recorded command
+writes (:data:`WRITES`; figures and barcontact's own temporaries included), so a file of
+the user's that landed in OUTDIR stops the deletion instead of being deleted.  A
+symbolic link, a non-directory, ``/``, the home folder, the working directory or an
+ancestor of it or of the config file are never replaced.  An empty existing directory
+is used as it is.
+
+Lock.  While a command runs it holds ``fcntl.flock(LOCK_EX | LOCK_NB)`` on
+``OUTDIR/.barcontact.lock`` (which holds its pid); a second process is refused with exit
+code 2 and only the lock holder removes temporaries.  The kernel drops the lock when
+the process dies, SIGKILL included.
+"""
+
+from __future__ import annotations
+
+import datetime
+import fcntl
+import fnmatch
+import json
+import os
+import stat
+from pathlib import Path
+
+MARKER = ".barcontact-output"
+LOCK = ".barcontact.lock"
+#: barcontact's temporaries (``results.temp_file``, older ``.name.tmp``).
+TEMPORARIES = (".*.tmp",)
+_FIGURES = ("*.png", "*.pdf", "*.svg")
+_RUN_FILES = ("summary.json", "contact.csv", "results.h5", "results.xdmf",
+              "deformed-step*.png", "profiles-step*.png", "status-map.png")
+#: Per command, the paths (relative to OUTDIR, ``fnmatch`` patterns; ``/`` separates
+#: levels) that it or ``barcontact plot`` writes; directories end in ``/``.
+WRITES = {
+    "run": _RUN_FILES,
+    "sweep": ("sweep.json", "sweep.csv", "sweep.png", "runs/", "runs/*/",
+              *(f"runs/*/{n}" for n in _RUN_FILES + ("config.toml", "error.txt"))),
+    "paper": (*_FIGURES, "table1.csv", "table1.md", "cases.csv", "contact.csv",
+              "report.md"),
+    "study": ("model-validity.csv", "model-validity.md", "model-validity.png"),
+}
+
+
+class OutdirError(Exception):
+    """OUTDIR cannot be used; reported like any bad input (one line, exit code 2)."""
+
+
+def _kind(st: os.stat_result) -> str:
+    mode = st.st_mode
+    if stat.S_ISLNK(mode):
+        return "a symbolic link"
+    if stat.S_ISREG(mode):
+        return "a regular file"
+    if stat.S_ISFIFO(mode):
+        return "a FIFO"
+    if stat.S_ISCHR(mode) or stat.S_ISBLK(mode):
+        return "a device"
+    if stat.S_ISSOCK(mode):
+        return "a socket"
+    return "not a directory"
+
+
+def _protected(path: Path, config: Path | None) -> str | None:
+    """Why deleting the contents of ``path`` would hit something that is not output."""
+    real = path.resolve()
+    if real == Path(real.anchor):
+        return "the root directory"
+    if real == Path.home().resolve():
+        return "the home folder"
+    cwd = Path.cwd().resolve()
+    if real == cwd or real in cwd.parents:
+        return "the working directory or one of its parents"
+    if config is not None:
+        conf = Path(config).resolve()
+        if real in conf.parents:
+            return f"a directory holding the config file {config}"
+    return None
+
+
+def read_marker(path: Path) -> dict | None:
+    """The marker of OUTDIR ``path`` as a dict, or None if it has none (or not a valid one)."""
+    try:
+        st = os.lstat(path / MARKER)
+        if not stat.S_ISREG(st.st_mode):
+            return None
+        data = json.loads((path / MARKER).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    return data if isinstance(data, dict) and data.get("command") in WRITES else None
+
+
+def foreign_entries(path: Path, command: str) -> list[str]:
+    """Entries of the tree ``path`` (relative, sorted) that ``command`` does not write."""
+    allowed = WRITES[command] + TEMPORARIES + (MARKER, LOCK)
+    out = []
+
+    def walk(rel: str) -> None:
+        with os.scandir(path / rel if rel else path) as it:
+            for e in sorted(it, key=lambda e: e.name):
+                name = f"{rel}{e.name}"
+                if e.is_dir(follow_symlinks=False):
+                    if any(fnmatch.fnmatchcase(name + "/", p) for p in allowed):
+                        walk(name + "/")
+                    else:
+                        out.append(name + "/")
+                elif not (e.is_file(follow_symlinks=False) and any(
+                        fnmatch.fnmatchcase(name, p) for p in allowed
+                        if not p.endswith("/") and p.count("/") == name.count("/"))):
+                    out.append(name)
+
+    walk("")
+    return out
+
+
+def _shown(names: list[str]) -> str:
+    return ", ".join(names[:4]) + (f" and {len(names) - 4} more" if len(names) > 4 else "")
+
+
+def check(path: Path, overwrite: bool, resumable: bool = False,
+          config: Path | None = None) -> str:
+    """Decide, without touching anything, what to do with OUTDIR ``path``: ``"create"``,
+    ``"use"`` (an empty directory) or ``"replace"`` (a barcontact output, --overwrite).
+    Raises OutdirError saying what is in the way."""
+    try:
+        st = os.lstat(path)
+    except FileNotFoundError:
+        return "create"
+    except OSError as exc:
+        raise OutdirError(f"output: cannot inspect {path} ({exc.strerror})") from None
+    if not stat.S_ISDIR(st.st_mode):
+        raise OutdirError(f"output: {path} is {_kind(st)}, not a directory; refusing to "
+                          f"use or replace it (give a new or empty directory)")
+    entries = sorted(os.listdir(path))
+    if not entries:
+        return "use"
+    hint = " (or --resume to continue its run)" if resumable else ""
+    marker = read_marker(path)
+    if marker is None:
+        raise OutdirError(f"output: {path} is not empty and not a barcontact output (no "
+                          f"{MARKER}; it holds {_shown(entries)}); refusing to use or "
+                          f"replace it")
+    if not overwrite:
+        raise OutdirError(f"output: {path} exists; use --overwrite to replace it{hint}")
+    why = _protected(path, config)
+    if why is not None:
+        raise OutdirError(f"output: {path} is {why}; refusing to delete it (give another "
+                          f"OUTDIR)")
+    extra = foreign_entries(path, marker["command"])
+    if extra:
+        raise OutdirError(f"output: {path} holds files barcontact did not write "
+                          f"({_shown(extra)}); refusing to replace it")
+    return "replace"
+
+
+class Lock:
+    """An exclusive advisory lock on ``OUTDIR/.barcontact.lock`` held by this process."""
+
+    def __init__(self, path: Path):
+        self.path = Path(path)
+        lock = self.path / LOCK
+        try:
+            self.fd = os.open(lock, os.O_RDWR | os.O_CREAT | os.O_NOFOLLOW | os.O_CLOEXEC,
+                              0o666)
+        except OSError as exc:
+            raise OutdirError(f"output: cannot create {lock} ({exc.strerror})") from None
+        try:
+            fcntl.flock(self.fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            pid = os.pread(self.fd, 32, 0).decode("ascii", "replace").strip() or "?"
+            os.close(self.fd)
+            raise OutdirError(f"output: {path} is in use by another barcontact process "
+                              f"(pid {pid}); wait for it to end or choose another "
+                              f"OUTDIR") from None
+        os.ftruncate(self.fd, 0)
+        os.pwrite(self.fd, f"{os.getpid()}\n".encode(), 0)
+        _HELD.append(self)
+
+    def release(self, clean: bool = True) -> None:
+        """Remove the temporaries left in OUTDIR (``clean``), then drop the lock."""
+        if self.fd is None:
+            return
+        try:
+            if clean:
+                remove_temporaries(self.path)
+        finally:
+            os.close(self.fd)
+            self.fd = None
+            if self in _HELD:
+                _HELD.remove(self)
+
+
+#: Locks taken by this process and not yet released (see :func:`release_all`).
+_HELD: list[Lock] = []
+
+
+def release_all() -> None:
+    """Release every OUTDIR lock of this process, removing its temporaries first; the
+    CLI calls it when a command ends, however it ends."""
+    for lock in list(_HELD):
+        try:
+            lock.release()
+        except OSError:
+            pass  # OUTDIR vanished or is unwritable: nothing left to clean
+
+
+def remove_temporaries(path: Path) -> list[Path]:
+    """Delete barcontact's temporaries (``.NAME.*.tmp``) in the tree ``path``; call only
+    while holding its :class:`Lock`, since another process's temporaries look the same."""
+    gone = []
+    for dirpath, dirnames, filenames in os.walk(path):
+        for name in filenames:
+            p = Path(dirpath) / name
+            if any(fnmatch.fnmatchcase(name, t) for t in TEMPORARIES) and p.is_file() \
+                    and not p.is_symlink():
+                p.unlink(missing_ok=True)
+                gone.append(p)
+    return gone
+
+
+def _write_marker(path: Path, command: str) -> None:
+    from . import __version__
+    from .results import atomic_write_text
+
+    created = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
+    atomic_write_text(path / MARKER, json.dumps(
+        {"command": command, "version": __version__, "created": created}, indent=2) + "\n")
+
+
+def _empty(path: Path) -> None:
+    import shutil
+
+    for e in os.scandir(path):
+        if e.name == LOCK:
+            continue
+        if e.is_dir(follow_symlinks=False):
+            shutil.rmtree(e.path)
+        else:
+            os.unlink(e.path)
+
+
+def prepare(path: Path, command: str, overwrite: bool, resumable: bool = False,
+            config: Path | None = None) -> Lock:
+    """Make ``path`` an empty, marked and locked OUTDIR for ``command`` (see the module
+    docstring for what is refused); returns the held :class:`Lock`."""
+    path = Path(path)
+    action = check(path, overwrite, resumable, config)
+    try:
+        if action == "create":
+            path.mkdir(parents=True)
+        lock = Lock(path)
+    except FileExistsError:
+        raise OutdirError(f"output: {path} appeared while starting; try again") from None
+    except OSError as exc:
+        raise OutdirError(f"output: cannot create {path} ({exc.strerror})") from None
+    try:
+        if action == "replace":
+            # checked again under the lock: the directory may have changed meanwhile
+            marker = read_marker(path)
+            extra = foreign_entries(path, marker["command"]) if marker else ["?"]
+            if extra:
+                raise OutdirError(f"output: {path} changed while starting ({_shown(extra)})"
+                                  f"; refusing to replace it")
+            _empty(path)
+        _write_marker(path, command)
+    except BaseException:
+        lock.release(clean=False)
+        raise
+    return lock
+
+
+def open_existing(path: Path, command: str) -> Lock:
+    """Lock the OUTDIR of an earlier ``command`` run (``--resume``) and remove the
+    temporaries a killed run left; refuses a directory without the marker."""
+    path = Path(path)
+    try:
+        st = os.lstat(path)
+    except FileNotFoundError:
+        raise OutdirError(f"resume: {path} not found; nothing to resume (run without "
+                          f"--resume)") from None
+    if not stat.S_ISDIR(st.st_mode):
+        raise OutdirError(f"resume: {path} is {_kind(st)}, not a directory; cannot --resume")
+    marker = read_marker(path)
+    if marker is None:
+        raise OutdirError(f"resume: {path} is not a barcontact output (no {MARKER}); "
+                          f"cannot --resume it")
+    if marker["command"] != command:
+        raise OutdirError(f"resume: {path} holds the output of 'barcontact "
+                          f"{marker['command']}', not of '{command}'; cannot --resume it")
+    lock = Lock(path)
+    remove_temporaries(path)
+    return lock
