@@ -194,7 +194,7 @@ def test_existing_outdir_without_overwrite(tmp_path):
     out.mkdir()
     (out / "keep.txt").write_text("mine")
     rc, _, err = run_cli("run", cfg, "-o", out)
-    assert rc == 2 and len(err.splitlines()) == 1 and "--overwrite" in err
+    assert rc == 2 and len(err.splitlines()) == 1 and "not a barcontact output" in err
     assert (out / "keep.txt").read_text() == "mine"  # untouched
     # not a barcontact output: --overwrite does not delete it either
     rc, _, err = run_cli("run", cfg, "-o", out, "--overwrite", "-q")

@@ -134,7 +134,8 @@ def check(path: Path, overwrite: bool, resumable: bool = False,
     if not stat.S_ISDIR(st.st_mode):
         raise OutdirError(f"output: {path} is {_kind(st)}, not a directory; refusing to "
                           f"use or replace it (give a new or empty directory)")
-    entries = sorted(os.listdir(path))
+    with os.scandir(path) as it:
+        entries = sorted(e.name + "/" * e.is_dir(follow_symlinks=False) for e in it)
     if not entries:
         return "use"
     hint = " (or --resume to continue its run)" if resumable else ""
