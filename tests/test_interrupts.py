@@ -95,7 +95,8 @@ def test_signal_keeps_steps_and_resume_completes(tmp_path, sig, code):
 
     assert run_cli("run", cfg, "-o", out, "--resume", "-q")[0] == 0
     assert run_cli("run", cfg, "-o", tmp_path / "whole", "-q")[0] == 0
-    assert (out / "contact.csv").read_bytes() == (tmp_path / "whole" / "contact.csv").read_bytes()
+    whole = tmp_path / "whole"
+    assert (out / "contact.csv").read_bytes() == (whole / "contact.csv").read_bytes()
 
 
 def test_ctrl_c_message_names_resume(tmp_path, monkeypatch):

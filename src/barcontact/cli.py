@@ -56,8 +56,10 @@ def build_parser() -> argparse.ArgumentParser:
             "(the completed steps stay in results.h5)."))
     run.add_argument("config", type=Path, help="TOML config file")
     run.add_argument("-o", "--output", type=Path, required=True, metavar="OUTDIR",
-                     help="output directory (must not exist unless --overwrite)")
-    run.add_argument("--overwrite", action="store_true", help="replace an existing OUTDIR")
+                     help="output directory (new or empty, or --overwrite)")
+    run.add_argument("--overwrite", action="store_true",
+                     help="replace an existing OUTDIR that barcontact wrote "
+                          "and that holds nothing else")
     run.add_argument("--resume", action="store_true",
                      help="continue the run in OUTDIR from its last completed step (the "
                           "config must be the one that run used)")

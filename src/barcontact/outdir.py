@@ -134,8 +134,12 @@ def check(path: Path, overwrite: bool, resumable: bool = False,
     if not stat.S_ISDIR(st.st_mode):
         raise OutdirError(f"output: {path} is {_kind(st)}, not a directory; refusing to "
                           f"use or replace it (give a new or empty directory)")
-    with os.scandir(path) as it:
-        entries = sorted(e.name + "/" * e.is_dir(follow_symlinks=False) for e in it)
+    try:
+        with os.scandir(path) as it:
+            entries = sorted(e.name + "/" * e.is_dir(follow_symlinks=False) for e in it)
+    except OSError as exc:
+        raise OutdirError(f"output: cannot read the directory {path} ({exc.strerror})") \
+            from None
     if not entries:
         return "use"
     hint = " (or --resume to continue its run)" if resumable else ""

@@ -1689,12 +1689,14 @@ def register(subparsers) -> None:
             "history-*.png, cases.csv, contact.csv and report.md. Each distinct case is "
             "solved once. Progress goes to stderr."))
     p.add_argument("-o", "--output", type=Path, required=True, metavar="OUTDIR",
-                   help="output directory (must not exist unless --overwrite)")
+                   help="output directory (new or empty, or --overwrite)")
     p.add_argument("--quick", action="store_true",
                    help=f"coarse {QUICK_MESH[0]}x{QUICK_MESH[1]} mesh (seconds; for tests)")
     p.add_argument("-q", "--quiet", action="store_true",
                    help="no progress display and no final line")
-    p.add_argument("--overwrite", action="store_true", help="replace an existing OUTDIR")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace an existing OUTDIR that barcontact wrote "
+                        "and that holds nothing else")
     p.add_argument("-j", "--jobs", type=int, default=min(2, os.cpu_count() or 1),
                    help="worker processes (default: 2, or 1 on a single core)")
     p.set_defaults(handler=cmd_paper)

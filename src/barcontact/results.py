@@ -184,7 +184,8 @@ def atomic_write(path: Path, write, binary: bool = False) -> None:
     path = Path(path)
     fd, tmp = temp_file(path)
     try:
-        with os.fdopen(fd, "wb" if binary else "w", **({} if binary else {"newline": ""})) as fh:
+        text_kw = {} if binary else {"newline": ""}
+        with os.fdopen(fd, "wb" if binary else "w", **text_kw) as fh:
             write(fh)
             fh.flush()
             os.fsync(fh.fileno())

@@ -271,7 +271,9 @@ def register(subparsers) -> None:
                     "0.4, and write model-validity.md/.csv/.png to OUTDIR.")
     p.add_argument("name", choices=["model-validity"], help="which study")
     p.add_argument("-o", "--output", type=Path, required=True, metavar="OUTDIR")
-    p.add_argument("--overwrite", action="store_true", help="replace an existing OUTDIR")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace an existing OUTDIR that barcontact wrote "
+                        "and that holds nothing else")
     p.add_argument("-q", "--quiet", action="store_true")
     p.add_argument("--quick", action="store_true", help="coarse: h/L in (0.1, 0.02), nx = 32")
     p.set_defaults(handler=_cmd)

@@ -679,7 +679,9 @@ def register(subparsers) -> None:
                         "geometry, material and mesh in one task share a factorisation")
     p.add_argument("--resume", action="store_true",
                    help="continue the sweep in OUTDIR: re-run only missing or failed runs")
-    p.add_argument("--overwrite", action="store_true", help="replace an existing OUTDIR")
+    p.add_argument("--overwrite", action="store_true",
+                   help="replace an existing OUTDIR that barcontact wrote "
+                        "and that holds nothing else")
     p.add_argument("-q", "--quiet", action="store_true",
                    help="no progress bar and nothing printed on success")
     p.add_argument("-v", "--verbose", action="count", default=0,
