@@ -57,7 +57,7 @@ def _temporaries(out: Path) -> list[Path]:
 
 
 def test_second_process_into_a_busy_outdir_is_refused(tmp_path):
-    cfg = write(tmp_path / "slow.toml", SLOW.format(steps=120))
+    cfg = write(tmp_path / "slow.toml", SLOW.format(steps=200))
     out = tmp_path / "out"
     first = _start(cfg, out)
     _wait_for_steps(first, out / "results.h5")

@@ -190,3 +190,17 @@ def test_cli_sweep_paper_study_keep_a_foreign_directory(tmp_path, command):
     rc, _, err = run_cli(*args, "-o", tmp_path / "d", "--overwrite", "-q")
     _refused(rc, err, "not a barcontact output", "thesis.tex")
     _survive(files)
+
+
+def test_sweep_resume_needs_the_marker_and_overwrite_replaces_a_sweep(tmp_path):
+    cfg = write(tmp_path / "c.toml", TINY)
+    out = tmp_path / "s"
+    args = ("sweep", cfg, "-o", out, "--set", "contact.stiffness=10,20", "--workers", "1",
+            "-q")
+    assert run_cli(*args)[0] == 0
+    assert json.loads((out / MARKER).read_text())["command"] == "sweep"
+    assert run_cli(*args, "--overwrite")[0] == 0  # only sweep files in it: replaced
+    (out / MARKER).unlink()
+    rc, _, err = run_cli(*args, "--resume")
+    _refused(rc, err, "not a barcontact output")
+    assert (out / "sweep.csv").exists()

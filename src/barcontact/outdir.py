@@ -239,7 +239,7 @@ def _empty(path: Path) -> None:
     import shutil
 
     for e in os.scandir(path):
-        if e.name == LOCK:
+        if e.name in (LOCK, MARKER):
             continue
         if e.is_dir(follow_symlinks=False):
             shutil.rmtree(e.path)
@@ -256,24 +256,28 @@ def prepare(path: Path, command: str, overwrite: bool, resumable: bool = False,
     try:
         if action == "create":
             path.mkdir(parents=True)
+        if action != "replace":
+            _write_marker(path, command)  # first, so that a run killed now is ours
         lock = Lock(path)
     except FileExistsError:
         raise OutdirError(f"output: {path} appeared while starting; try again") from None
+    except OutdirError:
+        raise
     except OSError as exc:
         raise OutdirError(f"output: cannot create {path} ({exc.strerror})") from None
-    try:
-        if action == "replace":
+    if action == "replace":
+        try:
             # checked again under the lock: the directory may have changed meanwhile
             marker = read_marker(path)
             extra = foreign_entries(path, marker["command"]) if marker else ["?"]
             if extra:
                 raise OutdirError(f"output: {path} changed while starting ({_shown(extra)})"
                                   f"; refusing to replace it")
-            _empty(path)
-        _write_marker(path, command)
-    except BaseException:
-        lock.release(clean=False)
-        raise
+            _empty(path)  # keeps the marker and the lock: a kill midway leaves it ours
+            _write_marker(path, command)
+        except BaseException:
+            lock.release(clean=False)
+            raise
     return lock
 
 
