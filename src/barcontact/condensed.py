@@ -346,6 +346,11 @@ class CondensedStepSolver(StepSolver):
         self.nc = n
         self._last = None
         self._gfin = np.where(np.isfinite(line.g), np.abs(line.g), 0.0)
+        self._ref = None
+
+    def set_reference(self, d_start, F):
+        # The full displacements live in FastPath, which fixed the reference already.
+        self._ref = self.fast.reference
 
     def _c_stiff_mask(self, stiffness, p):
         return np.where(p > 0, self.line.c * stiffness, 0.0)
@@ -385,8 +390,9 @@ class CondensedStepSolver(StepSolver):
         hi = ROUNDING * EPS * (self.fast.absK_norm * self.fast.norm_bound(X) + pen + Fn)
         if res is not None and res > hi * 1.001:
             return scale, hi
-        magnitude = np.linalg.norm(self.fast.absK_apply(self.fast.prolong(X))) + pen
-        return scale, ROUNDING * EPS * (magnitude + Fn)
+        magnitude = np.linalg.norm(self.fast.absK_apply(self.fast.prolong(X)))
+        magnitude, pen = self.bounded(magnitude, pen, stiffness, self._gfin)
+        return scale, ROUNDING * EPS * (magnitude + pen + Fn)
 
 
 class FastPath:
@@ -454,6 +460,25 @@ class FastPath:
             return 0.0
         return float(np.sqrt(self.n * np.sum((self.op.s[:, None] * Y) ** 2)))
 
+    def _reference(self, d0, Ft):
+        """(‖|K| d_ref‖, |w_ref|) of ``StepSolver.set_reference`` for the condensed step:
+        d_ref = max(|d0|, |K⁻¹F|) entrywise, K⁻¹F from the Cholesky factor of S."""
+        n, ref = self.n, np.abs(d0)
+        if np.any(Ft) or self._Y_F is not None:
+            try:
+                d_c, info = _potrs(self.shared.cholesky(), Ft)
+            except LinearSolverError:
+                d_c, info = None, 1
+            if info == 0 and np.all(np.isfinite(d_c)):
+                E, self._E = self._E, None  # β = 0: the linear solution has no β part
+                try:
+                    lin = self.prolong(np.concatenate([d_c, [0.0]]))
+                finally:
+                    self._E = E
+                ref = np.maximum(ref, np.abs(lin))
+        w_ref = ref[n * (self.op.ny + 1):]
+        return float(np.linalg.norm(self.absK_apply(ref))), w_ref
+
     def solve(self, X0, F, u_prev) -> tuple[np.ndarray, NewtonReport]:
         with single_blas_thread() if 2 * self.n <= SMALL_DENSE else _nothing():
             return self._solve(X0, F, u_prev)
@@ -485,6 +510,7 @@ class FastPath:
         self._yF_bound = self._modal_norm_bound(self._Y_F)
         self._e_bound = self._modal_norm_bound(self._E)
         Xc0 = np.concatenate([U0[0], w0, [1.0], X0[nf:]])
+        self.reference = self._reference(d0, Ft)
         Fc = np.concatenate([Ft, [0.0]])
         Xc, report = self.step_solver.solve(Xc0, Fc, u_prev)
         if not report.converged:

@@ -33,6 +33,10 @@ EPS = np.finfo(float).eps
 #: The rounding floor is ROUNDING × ε × (the magnitudes summed in G): a few ε per term of
 #: the sum, a dozen terms per row.
 ROUNDING = 16.0
+#: No relative residual above this is a solution, whatever the rounding floor: a floor this
+#: high means double precision cannot resolve the step (too stiff a penalty, a
+#: numerically singular K), and the step fails instead of returning noise.
+HARD_CAP = 1e-6
 
 
 @dataclass
@@ -65,6 +69,10 @@ class NewtonReport:
     message: str = ""
     #: True when the tolerance was below the rounding floor and the floor decided.
     rounding_limited: bool = False
+    #: The largest rounding floor met (relative to the force scale), and whether a step
+    #: failed because that floor was above HARD_CAP.
+    floor: float = 0.0
+    precision_limited: bool = False
 
 
 class StepSolver:
@@ -82,6 +90,8 @@ class StepSolver:
         self.nc = line.uf.size
         # Absolute values of K for the rounding-error floor of the residual.
         self._absK = abs(self.K)
+        self._ref = None
+        self._lin = None
 
     # ---------------------------------------------------------------- residual
     def evaluate(self, X, F, u_prev, stiffness, r, want_jacobian=False):
@@ -111,7 +121,7 @@ class StepSolver:
 
     def scales(self, X, F, stiffness):
         """(scale, floor): the force magnitude that makes the residual relative, and the
-        rounding-error level below which no residual can be trusted."""
+        rounding-error level below which no residual can be trusted (both N per depth)."""
         ln = self.line
         d, xi = X[: self.nf], X[self.nf :]
         p, _ = normal_pressure(d[ln.wf], ln.g, stiffness)
@@ -119,17 +129,64 @@ class StepSolver:
         scale = max(np.linalg.norm(F), np.linalg.norm(contact), 1e-300)
         # |K||d| + the penalty's magnitude: each product carries ~eps relative error.
         gfin = np.where(np.isfinite(ln.g), np.abs(ln.g), 0.0)
-        magnitude = np.linalg.norm(self._absK @ np.abs(d)) + np.linalg.norm(
-            ln.c * stiffness * (np.abs(d[ln.wf]) + gfin) * (p > 0))
-        floor = ROUNDING * EPS * (magnitude + np.linalg.norm(F))
+        magnitude = np.linalg.norm(self._absK @ np.abs(d))
+        pen = np.linalg.norm(ln.c * stiffness * (np.abs(d[ln.wf]) + gfin) * (p > 0))
+        magnitude, pen = self.bounded(magnitude, pen, stiffness, gfin)
+        floor = ROUNDING * EPS * (magnitude + pen + np.linalg.norm(F))
         return scale, floor
+
+    def bounded(self, magnitude, pen, stiffness, gfin):
+        """The iterate's rounding magnitudes (N per depth) capped by the step's reference
+        ones (``set_reference``), so that a wrong, huge iterate cannot raise the floor."""
+        if self._ref is None:
+            return magnitude, pen
+        ref_K, ref_w = self._ref
+        ref_pen = np.linalg.norm(self.line.c * stiffness * (ref_w + gfin))
+        return min(magnitude, ref_K), min(pen, ref_pen)
+
+    def set_reference(self, d_start, F):
+        """Fix the step's reference displacement scale: the larger of the start state and
+        the linear elastic solution K⁻¹F (no contact), entrywise (m).  The solution of the
+        contact problem is bounded by neither exactly, but its rounding magnitude |K||d|
+        is of their order; an iterate far beyond them is wrong, not precise."""
+        ref = np.abs(d_start)
+        lin = self._linear_solution(F)
+        if lin is not None:
+            ref = np.maximum(ref, np.abs(lin))
+        self._ref = (float(np.linalg.norm(self._absK @ ref)), ref[self.line.wf])
+
+    def _linear_solution(self, F):
+        """K⁻¹F (m), from one sparse factorisation per load direction (F only scales in
+        time), or None where K cannot be factorised."""
+        nF = np.linalg.norm(F)
+        if nF == 0.0 or not np.isfinite(nF):
+            return None
+        if self._lin is not None:
+            F0, d0 = self._lin
+            a = float(F @ F0) / float(F0 @ F0)
+            if np.linalg.norm(F - a * F0) <= 1e-12 * nF:
+                return a * d0
+        import scipy.sparse.linalg as spla
+        try:
+            with np.errstate(all="ignore"):
+                d = spla.spsolve(self.K.tocsc(), F)
+        except (RuntimeError, ValueError):
+            return None
+        if not np.all(np.isfinite(d)):
+            return None
+        self._lin = (F.copy(), d)
+        return d
 
     def converged(self, theta, scale, floor, report, X=None) -> bool:
         """The step's stopping test on θ = ½‖G‖² (X: the iterate, for subclasses)."""
         norm = np.sqrt(2.0 * theta)
         if norm <= self.tolerance * scale:
             return True
+        report.floor = max(report.floor, float(floor / scale))
         if norm <= floor:
+            if norm > HARD_CAP * scale:
+                report.precision_limited = True
+                return False
             report.rounding_limited = True
             return True
         return False
@@ -183,7 +240,8 @@ class StepSolver:
                 key = self.branch(X, st, u_prev, r)
                 if key in seen and key != prev_key:
                     scale, floor = self.scales(X, F, stiffness)
-                    if np.sqrt(2.0 * theta) > max(self.tolerance * scale, floor):
+                    if np.sqrt(2.0 * theta) > max(self.tolerance * scale,
+                                                  min(floor, HARD_CAP * scale)):
                         report.message = "full-step Newton cycles between active sets"
                         return X, False
                 seen.add(key)
@@ -193,7 +251,8 @@ class StepSolver:
                 Xt = X + alpha * dX
                 Gt, st, _ = self.evaluate(Xt, F, u_prev, stiffness, r)
                 tt = 0.5 * Gt @ Gt
-                if tt <= (1.0 - 1e-4 * alpha) * theta or np.sqrt(2 * tt) <= floor:
+                if tt <= (1.0 - 1e-4 * alpha) * theta or np.sqrt(2 * tt) <= min(
+                        floor, HARD_CAP * scale):
                     accepted = True
                     break
                 alpha *= 0.5
@@ -213,6 +272,7 @@ class StepSolver:
         """Solve one step from the initial guess X0 with every globalisation stage."""
         ln = self.line
         report = NewtonReport(converged=False)
+        self.set_reference(X0[: self.nf], F)
         X, ok = self.newton(X0.copy(), F, u_prev, ln.stiffness, ln.r, self.max_iterations,
                             report, damped=False)
         if ok:
@@ -252,5 +312,11 @@ class StepSolver:
                 report.converged = True
                 return X, report
         report.message = f"{first_failure}; all globalisation stages failed ({report.message})"
+        if report.precision_limited:
+            report.message += (
+                f"; the residual cannot get below its rounding floor ({report.floor:.1e} "
+                f"relative) in double precision, above the {HARD_CAP:g} any solution must "
+                f"meet: the problem is too ill-conditioned (too stiff a penalty: try "
+                f"[contact] law = \"signorini\"; a very thin plane-strain strip)")
         return X0, report
 

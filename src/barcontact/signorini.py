@@ -98,9 +98,12 @@ class SignoriniStepSolver(StepSolver):
         contact = np.concatenate([ln.c * p, ln.c * xi])
         scale = max(np.linalg.norm(F), np.linalg.norm(contact), 1e-300)
         gfin = np.where(np.isfinite(ln.g), np.abs(ln.g), 0.0)
-        magnitude = (np.linalg.norm(self._absK @ np.abs(d))
-                     + np.linalg.norm(ln.c * ln.rho * (np.abs(d[ln.wf]) + gfin)))
-        return scale, ROUNDING * EPS * (magnitude + np.linalg.norm(F))
+        magnitude = np.linalg.norm(self._absK @ np.abs(d))
+        pen = np.linalg.norm(ln.c * ln.rho * (np.abs(d[ln.wf]) + gfin))
+        if self._ref is not None:  # capped as in StepSolver.bounded, with ρ for λ_nc
+            magnitude = min(magnitude, self._ref[0])
+            pen = min(pen, np.linalg.norm(ln.c * ln.rho * (self._ref[1] + gfin)))
+        return scale, ROUNDING * EPS * (magnitude + pen + np.linalg.norm(F))
 
     def converged(self, theta, scale, floor, report, X=None) -> bool:
         if not super().converged(theta, scale, floor, report, X):

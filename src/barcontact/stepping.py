@@ -176,10 +176,11 @@ def run(problem: Problem, on_step: Callable[[StepRecord], None] | None = None,
     result = Result.empty(problem, grid, disc.g_all)
     times = problem.time.times
     dt = problem.time.final / problem.time.steps
+    budget = [MAX_SUBSTEPS]
     for n in range(first, problem.time.steps + 1):
         t_prev, t_n = (n - 1) * dt, times[n - 1]
         X_new, report, bis, X_last_start = _advance(solver, disc, X, t_prev, t_n,
-                                                    problem.solver.bisection_depth, 0)
+                                                    problem.solver.bisection_depth, 0, budget)
         if report.converged:
             # The status rule uses the increment of the last (sub-)step solved.
             u_prev_all = disc.full_displacement(X_last_start[:nf])[grid.bottom_u_dofs]
@@ -192,6 +193,7 @@ def run(problem: Problem, on_step: Callable[[StepRecord], None] | None = None,
                      n, problem.time.steps, t_n, report.iterations, report.strategy,
                      report.residuals[-1] if report.residuals else 0.0)
         else:
+            report.message += _singular_hint(disc, report)
             result.fail(n, report, bis)
             log.info("step %d failed: %s", n, report.message)  # the Result (and CLI) say it
             break
@@ -200,30 +202,68 @@ def run(problem: Problem, on_step: Callable[[StepRecord], None] | None = None,
     return result
 
 
-def _advance(solver: StepSolver, disc: Discretization, X, t_prev, t_next, depth_left, depth):
-    """Advance from t_prev to t_next; on failure bisect up to depth_left times.
+#: Sub-step solves allowed per run: bisection doubles them per level, so the depth bound
+#: alone (config.MAX_BISECTION_DEPTH) still allows 2^20 of them.
+MAX_SUBSTEPS = 10**5
+
+
+def _advance(solver: StepSolver, disc: Discretization, X, t_prev, t_next, depth_left, depth,
+             budget=None):
+    """Advance from t_prev to t_next; on failure bisect up to depth_left times, within the
+    run's remaining sub-step ``budget`` (a one-element list, decremented per solve).
 
     Returns (X, report, bisections, X_start) where bisections lists {t_from, t_to, depth}
     and X_start is the state the last sub-step started from."""
+    budget = [MAX_SUBSTEPS] if budget is None else budget
+    if budget[0] <= 0:
+        report = NewtonReport(converged=False, message=(
+            f"stopped after {MAX_SUBSTEPS} sub-step solves (bisection down to depth "
+            f"{depth}); lower solver.bisection_depth or fix the step that fails"))
+        return X, report, [], X
+    budget[0] -= 1
     u_prev = X[disc.line.uf]
     X_new, report = solver.solve(X, disc.load(t_next), u_prev)
-    if report.converged or depth_left == 0:
+    # Rounding above HARD_CAP does not depend on the step length: bisection cannot help.
+    if report.converged or depth_left == 0 or report.precision_limited:
         return X_new, report, [], X
     t_mid = 0.5 * (t_prev + t_next)
     bis = [{"t_from": float(t_prev), "t_to": float(t_next), "depth": depth + 1}]
-    Xm, rep1, b1, _ = _advance(solver, disc, X, t_prev, t_mid, depth_left - 1, depth + 1)
+    Xm, rep1, b1, _ = _advance(solver, disc, X, t_prev, t_mid, depth_left - 1, depth + 1,
+                               budget)
     if not rep1.converged:
         return X, rep1, bis + b1, X
-    X2, rep2, b2, Xs = _advance(solver, disc, Xm, t_mid, t_next, depth_left - 1, depth + 1)
+    X2, rep2, b2, Xs = _advance(solver, disc, Xm, t_mid, t_next, depth_left - 1, depth + 1,
+                                budget)
+    parts = (report, rep1, rep2)
     merged = NewtonReport(
         converged=rep2.converged,
-        iterations=report.iterations + rep1.iterations + rep2.iterations,
+        iterations=sum(r.iterations for r in parts),
         residuals=report.residuals + rep1.residuals + rep2.residuals,
         active_set_changes=report.active_set_changes + rep1.active_set_changes + rep2.active_set_changes,
-        krylov_iterations=report.krylov_iterations + rep1.krylov_iterations + rep2.krylov_iterations,
+        krylov_iterations=sum(r.krylov_iterations for r in parts),
         strategy="bisection", message=rep2.message,
+        rounding_limited=rep1.rounding_limited or rep2.rounding_limited,
+        floor=max(rep1.floor, rep2.floor), precision_limited=rep2.precision_limited,
     )
     return X2, merged, bis + b1 + b2, Xs
+
+
+def _singular_hint(disc: Discretization, report: NewtonReport) -> str:
+    """What to say when a plane-strain step fails at a rounding floor above HARD_CAP (or
+    on a strip so thin that this is the likely cause): cond(K) grows like (L/h)², and the
+    bar model has no such limit."""
+    if disc.model.kind != "plane-strain":
+        return ""
+    geo = disc.problem.geometry
+    ratio = geo.half_thickness / geo.length
+    if not (report.precision_limited or ratio < THIN_PLANE_STRAIN):
+        return ""
+    return (f"; plane strain at h/L = {ratio:.1e} is numerically singular in double "
+            f"precision (cond(K) ~ (L/h)^2 = {ratio ** -2:.0e}); use [model] kind = \"bar\"")
+
+
+#: Below this h/L a failing plane-strain step is reported as numerically singular.
+THIN_PLANE_STRAIN = 1e-3
 
 
 def state_from_result(disc: Discretization, u: np.ndarray, w: np.ndarray,
