@@ -127,11 +127,12 @@ def cmd_run(args) -> int:
     from .mesh import Grid
     from .obstacles import gap
     from .results import Result, write_contact_csv, write_summary
-    from .stepping import Discretization, run, state_from_result
+    from .stepping import Discretization, check_memory, run, state_from_result
 
     log = logging.getLogger("barcontact.run")
     text = read_config_text(args.config)
     problem = parse_config_text(text, str(args.config))
+    check_memory(problem)  # before OUTDIR is touched
     out: Path = args.output
     disc = None
     start = None
@@ -164,8 +165,11 @@ def cmd_run(args) -> int:
     show_bar = not args.quiet and sys.stderr.isatty()
     bar = Progress(problem.time.steps, sys.stderr, lines=args.verbose > 0) if show_bar else None
     mark = [time.perf_counter()]
+    floors = []  # (residual, floor) of the steps the rounding floor decided
 
     def on_step(rec):
+        if rec.newton.rounding_limited:
+            floors.append((rec.newton.residuals[-1], rec.newton.floor))
         # The step's own solve time ends here; the checkpoint write is I/O, kept out of it.
         t_end = time.perf_counter()
         acc.append(rec, rec.bisections or [])
@@ -221,12 +225,27 @@ def cmd_run(args) -> int:
             print(f"Newton iterations {s['newton_iterations']}  worst relative residual "
                   f"{s['max_relative_residual']:.2e}  worst Coulomb residual {kkt['worst']:.2e}  "
                   f"bisections {len(s['bisections'])}  solve {s['solve_time_s']:.3f} s")
+            _print_floor_steps(s["rounding_limited_steps"], floors, problem.solver.tolerance)
         csv_note = "contact.csv, " if acc.steps else ""
         print(f"wrote {out}/summary.json, {csv_note}{H5_NAME}, results.xdmf")
     if not acc.converged:
         print(f"barcontact: not converged: {acc.message}", file=sys.stderr)
         return EXIT_NO_CONVERGENCE
     return EXIT_OK
+
+
+def _print_floor_steps(steps, floors, tolerance) -> None:
+    """Say which steps stopped at the rounding floor above the tolerance, and where."""
+    if not steps:
+        return
+    shown = ", ".join(map(str, steps[:10])) + (f" and {len(steps) - 10} more"
+                                                if len(steps) > 10 else "")
+    where = ""
+    if floors:
+        where = (f": worst residual {max(r for r, _ in floors):.2e} relative at a rounding "
+                 f"floor up to {max(f for _, f in floors):.2e}")
+    print(f"rounding floor above the tolerance {tolerance:g} decided step(s) {shown}{where} "
+          f"(double precision cannot resolve the residual further)")
 
 
 def _stored_run(out: Path, problem, read_result, ResultsFileError):

@@ -152,6 +152,9 @@ REQUIRED = object()
 #: Upper bounds that keep a typo (nx = 1280000) from exhausting memory instead of failing.
 MAX_CELLS = 10**6       # nx·ny, and nx and ny each
 MAX_STEPS = 10**6
+#: Each level of bisection doubles the sub-steps a failing step may take (2^20 ~ 10^6;
+#: the run also stops after stepping.MAX_SUBSTEPS sub-step solves).
+MAX_BISECTION_DEPTH = 20
 SCHEMA: dict[str, dict[str, tuple[Field, Any]]] = {
     "geometry": {"length": (_number(lo=0), 1.0), "half_thickness": (_number(lo=0), 0.05)},
     "material": {"young": (_number(lo=0), 1000.0), "poisson": (_number(-1.0, 0.5), 0.3)},
@@ -180,7 +183,7 @@ SCHEMA: dict[str, dict[str, tuple[Field, Any]]] = {
         "tolerance": (_number(0.0, 1.0), 1e-10),
         "max_iterations": (_integer(1), 200),
         "augmentation": (_number(lo=0), 0.1),
-        "bisection_depth": (_integer(0), 6),
+        "bisection_depth": (_integer(0, MAX_BISECTION_DEPTH), 6),
     },
     "model": {"kind": (_choice(MODEL_KINDS), "bar")},
 }

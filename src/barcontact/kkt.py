@@ -12,6 +12,12 @@ relative to max(max |Δu|, max |u|) of the bottom fibre at that step: the solver
 determines u to a relative accuracy of about its tolerance, so a step in which the bar
 hardly moves (a load held constant, max |Δu| ~ 1e-12 m) must not turn the rounding-level
 increments of its stick nodes into an O(1) residual.  Each residual is dimensionless.
+
+Both scales have a floor of the solver tolerance times the problem's own scale (the top
+load as a contact traction, and max(|u|, |w|) of the step): below it the solver does not
+resolve forces or displacements, so a step where ξ, p and Δu all sit at rounding level
+(~1e-17, e.g. a strip that hardly touches or whose bottom does not slide) reads as
+rounding, not as a violation of Coulomb's law.
 """
 
 from __future__ import annotations
@@ -30,10 +36,14 @@ def coulomb_residuals(result) -> dict[str, np.ndarray]:
     p, xi, st = result.pressure, result.traction, result.status
     out = {k: np.zeros(len(result.steps)) for k in ("bound", "slip_bound", "slip_direction",
                                                     "stick", "separated")}
+    f_floor, tol = _traction_scale(result), result.problem.solver.tolerance
     for n in range(len(result.steps)):
-        fscale = max(float(np.max(mu * p[n], initial=0.0)), float(np.max(np.abs(xi[n]), initial=0.0)), 1e-300)
+        fscale = max(float(np.max(mu * p[n], initial=0.0)), float(np.max(np.abs(xi[n]), initial=0.0)),
+                     tol * f_floor, 1e-300)
+        d_floor = max(float(np.max(np.abs(result.u[n]), initial=0.0)),
+                      float(np.max(np.abs(result.w[n]), initial=0.0)))
         uscale = max(float(np.max(np.abs(du[n]), initial=0.0)),
-                     float(np.max(np.abs(u_bottom[n]), initial=0.0)), 1e-300)
+                     float(np.max(np.abs(u_bottom[n]), initial=0.0)), tol * d_floor, 1e-300)
         slip, stick, sep = st[n] == SLIP, st[n] == STICK, st[n] == SEPARATED
         out["bound"][n] = np.max(np.clip(np.abs(xi[n]) - mu * p[n], 0, None), initial=0.0) / fscale
         out["slip_bound"][n] = np.max(np.abs(np.abs(xi[n][slip]) - mu * p[n][slip]), initial=0.0) / fscale
@@ -44,3 +54,13 @@ def coulomb_residuals(result) -> dict[str, np.ndarray]:
         out["separated"][n] = np.max(np.abs(xi[n][sep]), initial=0.0) / fscale
     out["worst"] = max((float(np.max(v, initial=0.0)) for v in out.values()), default=0.0)
     return out
+
+
+def _traction_scale(result) -> float:
+    """The top load in the units of p and ξ (N/m² for the distributed laws, N/m per node
+    for the nodal law, where c_i = 1 and ξ is a nodal force ω_i times a traction)."""
+    load = result.problem.load
+    traction = max(abs(load.vertical), abs(load.horizontal))
+    if result.problem.contact.law == "nodal" and result.x.size > 1:
+        traction *= float(np.max(np.diff(result.x)))
+    return traction

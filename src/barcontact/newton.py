@@ -69,8 +69,8 @@ class NewtonReport:
     message: str = ""
     #: True when the tolerance was below the rounding floor and the floor decided.
     rounding_limited: bool = False
-    #: The largest rounding floor met (relative to the force scale), and whether a step
-    #: failed because that floor was above HARD_CAP.
+    #: The rounding floor (relative to the force scale) where it decided: at the accepted
+    #: iterate, or the largest one above HARD_CAP, which makes the step fail.
     floor: float = 0.0
     precision_limited: bool = False
 
@@ -182,12 +182,13 @@ class StepSolver:
         norm = np.sqrt(2.0 * theta)
         if norm <= self.tolerance * scale:
             return True
-        report.floor = max(report.floor, float(floor / scale))
         if norm <= floor:
             if norm > HARD_CAP * scale:
                 report.precision_limited = True
+                report.floor = max(report.floor, float(floor / scale))
                 return False
             report.rounding_limited = True
+            report.floor = float(floor / scale)
             return True
         return False
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import os
 import time as _time
 from functools import cached_property
 from typing import Callable
@@ -141,10 +142,73 @@ def uses_fast_path(disc: Discretization) -> bool:
             and not disc.signorini)
 
 
+#: Dense (2 nx)² arrays the fast path holds at its peak: S, the Cholesky factor of S, the
+#: reduced Newton matrix being factorised, its S rows of stick nodes, the Woodbury columns.
+FAST_PATH_COPIES = 5
+GIB = 2.0**30
+
+
+def available_memory() -> float:
+    """Memory this process may still allocate (bytes): MemAvailable of /proc/meminfo,
+    else the free physical pages; inf where neither is known."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return float(line.split()[1]) * 1024.0
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return float(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    except (OSError, ValueError, AttributeError):
+        return float("inf")
+
+
+def memory_estimate(problem: Problem) -> tuple[str, float, float]:
+    """(path, bytes of that path, bytes of the sparse path) for a run of ``problem``.
+
+    The fast path holds FAST_PATH_COPIES dense (2 nx)² matrices; the sparse LU of a
+    strip ny+1 nodes high fills about a band of 2(ny+2) DOFs on each side of the
+    diagonal (value and index, 16 bytes per entry, ×2 for the Newton matrix's copy).
+    Both add the history kept in memory (a few (nx+1)(ny+1) fields per step)."""
+    nx, ny = problem.mesh.nx, problem.mesh.ny
+    dofs = 2 if problem.model.kind == "plane-strain" else 1
+    n_eq = dofs * (nx + 1) * (ny + 1) + (nx + 1)
+    history = 8.0 * 6 * (nx + 1) * (ny + 1) * problem.time.steps
+    sparse = 2 * 16.0 * n_eq * 2 * 2 * (dofs * (ny + 2) + 1) + history
+    fast = problem.solver.linear == "direct" and problem.model.kind == "bar" \
+        and problem.contact.law != "signorini"
+    if not fast:
+        return "sparse", sparse, sparse
+    return "fast", FAST_PATH_COPIES * 8.0 * (2 * nx) ** 2 + history, sparse
+
+
+def check_memory(problem: Problem) -> None:
+    """Refuse, before allocating anything large, a run whose solver path needs more
+    memory than this machine has available (ConfigError naming ``mesh.nx``)."""
+    path, need, sparse = memory_estimate(problem)
+    have = available_memory()
+    if need <= have:
+        return
+    from .config import ConfigError
+
+    if path == "fast":
+        other = ('; solver.linear = "plain" (sparse LU) needs ~'
+                 f'{sparse / GIB:.3g} GiB' + (", which fits" if sparse <= have else ""))
+        raise ConfigError(f"mesh.nx: the fast path needs ~{need / GIB:.3g} GiB for nx = "
+                          f"{problem.mesh.nx}, this machine has {have / GIB:.3g} GiB "
+                          f"available ({FAST_PATH_COPIES} dense (2 nx)^2 matrices{other})")
+    raise ConfigError(f"mesh: the sparse solver needs ~{need / GIB:.3g} GiB for "
+                      f"{problem.mesh.nx} x {problem.mesh.ny} elements over "
+                      f"{problem.time.steps} steps, this machine has {have / GIB:.3g} GiB "
+                      f"available (use a coarser mesh or fewer steps)")
+
+
 def make_step_solver(disc: Discretization, shared=None):
     """The step solver of ``problem.solver.linear``: ``direct`` is the condensed fast
     path (docs/solver.md); ``plain`` and ``cgs-ilu`` run the full Newton on the assembled
     Newton matrix.  ``shared`` (from ``solve_many``) reuses S across problems."""
+    check_memory(disc.problem)
     opts = disc.problem.solver
     if disc.signorini:
         # The rigid law carries p as an unknown; it runs on the assembled Newton matrix
