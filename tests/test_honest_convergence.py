@@ -11,10 +11,12 @@ import barcontact as bc
 from barcontact import stepping
 from barcontact.config import ConfigError
 from barcontact.kkt import coulomb_residuals
-from barcontact.newton import HARD_CAP, NewtonReport, StepSolver
+from barcontact.newton import NewtonReport, StepSolver
 
 from runhelpers import FAILING, run_cli, write
 
+#: No residual above this (relative) may be called converged.
+HARD_CAP = 1e-6
 EXAMPLE = Path(__file__).parents[1] / "examples" / "paper-planar-friction.toml"
 
 
@@ -61,10 +63,6 @@ def test_floor_decided_steps_are_printed(tmp_path):
     assert "decided step(s) " + str(s["rounding_limited_steps"][0]) in line
     assert "worst residual" in line and "floor up to" in line
     assert s["max_relative_residual"] <= HARD_CAP
-
-
-class _Huge(StepSolver):
-    """A solver whose floor is far above the hard cap (what a huge iterate produced)."""
 
 
 def test_hard_cap_beats_any_floor():
