@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 import shutil
 import sys
 from pathlib import Path
@@ -71,9 +72,23 @@ def build_parser() -> argparse.ArgumentParser:
 _COMMAND_MODULES = ("paper", "plotcmd", "sweep", "study")
 
 
+def check_output_name(path: Path) -> None:
+    """Refuse an OUTDIR name the system cannot use at all (too long, a file as a parent
+    directory) before anything is solved: Path.exists would raise it as a traceback."""
+    from .config import shorten_path
+
+    try:
+        os.stat(path)
+    except FileNotFoundError:
+        pass
+    except OSError as exc:
+        raise UsageError(f"output: cannot use {shorten_path(path)} ({exc.strerror})") from None
+
+
 def check_outdir(path: Path, overwrite: bool, resumable: bool = False) -> None:
     """Refuse an existing OUTDIR unless overwrite, without touching anything.
     resumable: the command has --resume, so the message offers it."""
+    check_output_name(path)
     if path.exists() and not overwrite:
         hint = " (or --resume to continue its run)" if resumable else ""
         raise UsageError(f"output: {path} exists; use --overwrite to replace it{hint}")
@@ -133,6 +148,7 @@ def cmd_run(args) -> int:
     text = read_config_text(args.config)
     problem = parse_config_text(text, str(args.config))
     out: Path = args.output
+    check_output_name(out)
     disc = None
     start = None
     if args.resume:

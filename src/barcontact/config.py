@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import difflib
 import math
+import os
+import stat
 import tomllib
 from dataclasses import dataclass
 from pathlib import Path
@@ -34,6 +36,20 @@ class Field:
     accepted: str
 
 
+def shorten(text: str, limit: int = 40) -> str:
+    """text cut to its first ``limit`` characters and "…", so that a 10,000-character key
+    or file name cannot flood the one-line error message."""
+    text = str(text)
+    return text if len(text) <= limit else text[:limit] + "…"
+
+
+def shorten_path(path: str | Path, limit: int = 100) -> str:
+    """A path for an error message: whole up to ``limit`` characters, else its first and
+    last 40 (the file name is at the end)."""
+    text = str(path)
+    return text if len(text) <= limit else text[:40] + "…" + text[-40:]
+
+
 def _show(value: Any, limit: int = 60) -> str:
     """repr(value) on one line, shortened to about ``limit`` characters."""
     text = " ".join(repr(value).split())
@@ -55,7 +71,16 @@ def _finite_float(v) -> float | None:
     return f if math.isfinite(f) else None
 
 
+#: Every non-zero number of a config lies within these magnitudes: wide enough for any
+#: unit system (steel in Pa, a stiff penalty of 1e12), narrow enough that the products,
+#: quotients and squares the solver forms from a few of them (E·h/a, r², residual norms)
+#: stay finite and normal in double precision instead of overflowing to inf.
+MIN_MAGNITUDE, MAX_MAGNITUDE = 1e-30, 1e30
+
+
 def _number(lo=None, hi=None, lo_open=True, hi_open=True) -> Field:
+    """A float key within [lo, hi] (open or closed ends) whose magnitude, unless it is 0,
+    lies in [MIN_MAGNITUDE, MAX_MAGNITUDE]."""
     parts = []
     if lo is not None and hi is not None:
         parts.append(f"in {'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}")
@@ -63,7 +88,11 @@ def _number(lo=None, hi=None, lo_open=True, hi_open=True) -> Field:
         parts.append(f"{'>' if lo_open else '>='} {lo:g}")
     elif hi is not None:
         parts.append(f"{'<' if hi_open else '<='} {hi:g}")
-    accepted = "a finite number" + (f" {parts[0]}" if parts else "")
+    zero_ok = (lo is None or lo < 0 or (lo == 0 and not lo_open)) and \
+        (hi is None or hi > 0 or (hi == 0 and not hi_open))
+    accepted = ("a finite number" + (f" {parts[0]}" if parts else "")
+                + f" of magnitude in [{MIN_MAGNITUDE:g}, {MAX_MAGNITUDE:g}]"
+                + (" or 0" if zero_ok else ""))
 
     def check(key, v):
         f = _finite_float(v)
@@ -73,6 +102,8 @@ def _number(lo=None, hi=None, lo_open=True, hi_open=True) -> Field:
         if lo is not None and (v < lo or (lo_open and v == lo)):
             _fail(key, accepted, v)
         if hi is not None and (v > hi or (hi_open and v == hi)):
+            _fail(key, accepted, v)
+        if v != 0.0 and not MIN_MAGNITUDE <= abs(v) <= MAX_MAGNITUDE:
             _fail(key, accepted, v)
         return v
 
@@ -214,7 +245,8 @@ def _suggest_key(sec: str | None, key: str) -> str:
 def _name(key) -> str:
     """A key as it can be printed on one line."""
     text = str(key)
-    return text if text.isprintable() and text.strip() == text and text else repr(text)
+    return shorten(text if text.isprintable() and text.strip() == text and text
+                   else repr(text))
 
 
 def _section(data: dict, name: str) -> dict:
@@ -253,7 +285,7 @@ def parse_config(data: dict) -> Problem:
                     owner = [k for k, keys in OBSTACLE_KEYS.items() if key in keys]
                     hint = f"; did you mean kind = \"{owner[0]}\"?" if owner else ""
                     raise ConfigError(
-                        f"obstacle.{key}: not used by kind = \"{kind}\"; accepted: "
+                        f"obstacle.{_name(key)}: not used by kind = \"{kind}\"; accepted: "
                         f"{', '.join(sorted(allowed))}{hint}")
         vals = {}
         if sec == "obstacle":
@@ -305,46 +337,70 @@ def parse_config(data: dict) -> Problem:
     )
 
 
-def read_toml(path: str | Path) -> dict:
-    """Read a TOML file; malformed TOML or an unreadable file becomes a ConfigError."""
-    path = Path(path)
+#: A config is a few hundred bytes; a larger file is a mistake (a log, a data file).
+MAX_CONFIG_BYTES = 16 * 2**20
+
+
+def read_config_bytes(path: str | Path) -> bytes:
+    """The bytes of a config file, at most MAX_CONFIG_BYTES; raises ConfigError.
+
+    Only a regular file is read: a FIFO would block and /dev/zero would fill the memory.
+    The file is opened non-blocking (a FIFO without a writer opens at once) and checked
+    with fstat on the open descriptor, so that it cannot be swapped in between.
+    """
+    shown = shorten_path(path)
     try:
-        with open(path, "rb") as fh:
-            return tomllib.load(fh)
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
     except FileNotFoundError:
-        raise ConfigError(f"{path}: no such config file") from None
+        raise ConfigError(f"{shown}: no such config file") from None
     except OSError as exc:
-        raise ConfigError(f"{path}: cannot read ({exc.strerror})") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{path}: malformed TOML: {exc}") from None
-    except UnicodeDecodeError as exc:
-        raise ConfigError(f"{path}: malformed TOML: not UTF-8 text (byte {exc.start})") from None
+        raise ConfigError(f"config: cannot read {shown} ({exc.strerror})") from None
+    with os.fdopen(fd, "rb") as fh:
+        mode = os.fstat(fd).st_mode
+        if stat.S_ISDIR(mode):
+            raise ConfigError(f"{shown}: expected a TOML config file, got a directory")
+        if not stat.S_ISREG(mode):
+            raise ConfigError(f"config: {shown} is not a regular file")
+        try:
+            data = fh.read(MAX_CONFIG_BYTES + 1)  # + 1: a file that grows while read
+        except OSError as exc:
+            raise ConfigError(f"config: cannot read {shown} ({exc.strerror})") from None
+    if len(data) > MAX_CONFIG_BYTES:
+        raise ConfigError(f"config: {shown} is larger than {MAX_CONFIG_BYTES // 2**20} MiB")
+    return data
 
 
 def read_config_text(path: str | Path) -> str:
-    """The text of a config file (UTF-8); unreadable or non-UTF-8 files raise ConfigError."""
-    path = Path(path)
+    """The text of a config file (UTF-8, a leading byte-order mark dropped); unreadable,
+    special, oversized or non-UTF-8 files raise ConfigError."""
+    data = read_config_bytes(path)
     try:
-        data = path.read_bytes()
-    except FileNotFoundError:
-        raise ConfigError(f"{path}: no such config file") from None
-    except IsADirectoryError:
-        raise ConfigError(f"{path}: expected a TOML config file, got a directory") from None
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot read ({exc.strerror})") from None
-    try:
-        return data.decode("utf-8")
+        # utf-8-sig: editors on Windows start UTF-8 files with a BOM, which TOML rejects
+        return data.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
-        raise ConfigError(f"{path}: malformed TOML: not UTF-8 text (byte {exc.start})") from None
+        raise ConfigError(f"{shorten_path(path)}: malformed TOML: not UTF-8 text "
+                          f"(byte {exc.start})") from None
+
+
+def loads_toml(text: str, source: str = "config") -> dict:
+    """tomllib.loads with its failures as ConfigError naming ``source``."""
+    try:
+        return tomllib.loads(text.removeprefix("\ufeff"))
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{shorten_path(source)}: malformed TOML: {exc}") from None
+    except RecursionError:  # tomllib recurses once per nesting level of arrays/tables
+        raise ConfigError(f"{shorten_path(source)}: malformed TOML: arrays or tables nested too "
+                          f"deeply") from None
+
+
+def read_toml(path: str | Path) -> dict:
+    """Read a TOML file; malformed TOML or an unreadable file becomes a ConfigError."""
+    return loads_toml(read_config_text(path), str(path))
 
 
 def parse_config_text(text: str, source: str = "config") -> Problem:
     """Parse and validate config TOML text; ``source`` names it in errors."""
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ConfigError(f"{source}: malformed TOML: {exc}") from None
-    return parse_config(data)
+    return parse_config(loads_toml(text, source))
 
 
 def load_config(path: str | Path) -> Problem:

@@ -44,7 +44,7 @@ from typing import Any, Iterable
 
 import numpy as np
 
-from .config import SCHEMA, ConfigError, parse_config, read_toml
+from .config import SCHEMA, ConfigError, _name, _show, parse_config, read_toml
 from .problem import Problem
 from .results import atomic_write_text
 
@@ -107,7 +107,7 @@ def parse_value(token: str) -> Any:
     ``1.`` as a float."""
     try:
         value = tomllib.loads(f"v = {token}")["v"]
-    except tomllib.TOMLDecodeError:
+    except (tomllib.TOMLDecodeError, RecursionError):  # deep [[[...]]]: left to the schema
         value = None
     else:
         if isinstance(value, (bool, int, float, str, list)):
@@ -126,7 +126,7 @@ def check_key(key: str, where: str = "--set") -> tuple[str, str]:
     near = difflib.get_close_matches(key, CONFIG_KEYS, n=1, cutoff=0.5)
     hint = (f"; did you mean {near[0]!r}?" if near
             else f"; keys are SECTION.KEY with SECTION one of {', '.join(SCHEMA)}")
-    raise ConfigError(f"{key}: unknown config key (in {where}){hint}")
+    raise ConfigError(f"{_name(key)}: unknown config key (in {where}){hint}")
 
 
 def parse_set(arg: str) -> tuple[str, list]:
@@ -134,11 +134,11 @@ def parse_set(arg: str) -> tuple[str, list]:
     key, eq, rest = arg.partition("=")
     key = key.strip()
     if not eq or not key:
-        raise ConfigError(f"--set: expected KEY=v1,v2,..., got {arg!r}")
+        raise ConfigError(f"--set: expected KEY=v1,v2,..., got {_show(arg)}")
     check_key(key)
     tokens = split_values(rest)
     if any(t == "" for t in tokens):
-        raise ConfigError(f"{key}: empty value in --set {arg!r}; expected KEY=v1,v2,...")
+        raise ConfigError(f"{key}: empty value in --set {_show(arg)}; expected KEY=v1,v2,...")
     return key, [parse_value(t) for t in tokens]
 
 
@@ -159,17 +159,17 @@ def sweep_table(data: dict) -> tuple[dict[str, list], bool]:
     """
     raw = data.pop("sweep", {})
     if not isinstance(raw, dict):
-        raise ConfigError(f"sweep: expected a table [sweep], got {raw!r}")
+        raise ConfigError(f"sweep: expected a table [sweep], got {_show(raw)}")
     raw = dict(raw)
     zip_ = raw.pop("zip", False)
     if not isinstance(zip_, bool):
-        raise ConfigError(f"sweep.zip: expected true or false, got {zip_!r}")
+        raise ConfigError(f"sweep.zip: expected true or false, got {_show(zip_)}")
     lists: dict[str, list] = {}
     for key, values in _flatten(raw):
         check_key(key, "[sweep]")
         if not isinstance(values, list) or not values:
             raise ConfigError(f"sweep.{key}: expected a non-empty list of values, "
-                              f"got {values!r}")
+                              f"got {_show(values)}")
         lists[key] = list(values)
     return lists, zip_
 
@@ -716,7 +716,7 @@ def _same_sweep(old: dict, new: dict) -> bool:
 
 
 def cmd_sweep(args) -> int:
-    from .cli import UsageError, prepare_outdir
+    from .cli import UsageError, check_output_name, prepare_outdir
 
     t_start = time.perf_counter()
     base, keys, zip_, runs = plan(args.config, args.sets, args.zip)
@@ -727,6 +727,7 @@ def cmd_sweep(args) -> int:
     if not serial:
         import_distributed()  # the hint before anything is written
     out: Path = args.output
+    check_output_name(out)
     manifest = _manifest(args.config, base, keys, zip_, runs)
     resuming = args.resume and out.exists()
     if resuming:
