@@ -182,3 +182,32 @@ def test_a_10000_character_key_is_echoed_short(tmp_path, where):
         rc, _, err = run_cli("run", cfg, "-o", out)
     line = assert_one_line(rc, err, out, "k" * 40 + "…")
     assert "k" * 41 not in line
+
+
+# ------------------------------------------------------------------ huge sweeps
+#: Six keys of ten values each: 10^6 combinations.
+MILLION = [f"--set=contact.stiffness={','.join(str(10 + k) for k in range(10))}",
+           f"--set=friction.coefficient={','.join(str(k / 10) for k in range(10))}",
+           f"--set=load.vertical={','.join(str(-1 - k) for k in range(10))}",
+           f"--set=load.horizontal={','.join(str(k) for k in range(10))}",
+           f"--set=material.young={','.join(str(1000 + k) for k in range(10))}",
+           f"--set=solver.max_iterations={','.join(str(100 + k) for k in range(10))}"]
+
+
+def test_a_bad_value_in_a_million_run_sweep_is_refused_at_once(tmp_path):
+    cfg = write(tmp_path / "c.toml", SMALL)
+    out = tmp_path / "out"
+    # the first key varies slowest: the bad value is in the last of the combinations
+    bad = [MILLION[0] + ",-1"] + MILLION[1:]
+    p = cli_subprocess("sweep", cfg, "-o", out, "--workers", "1", *bad, timeout=30)
+    assert_one_line(p.returncode, p.stderr, out, "contact.stiffness", ">= 0", "got -1")
+
+
+def test_a_valid_million_run_sweep_is_refused_by_its_size_at_once(tmp_path):
+    from barcontact.sweep import MAX_RUNS
+
+    cfg = write(tmp_path / "c.toml", SMALL)
+    out = tmp_path / "out"
+    p = cli_subprocess("sweep", cfg, "-o", out, "--workers", "1", *MILLION, timeout=30)
+    assert_one_line(p.returncode, p.stderr, out, "--set", "1000000 runs", f"{MAX_RUNS}",
+                    "10 x 10 x 10 x 10 x 10 x 10")

@@ -59,6 +59,10 @@ DASK_HINT = ("dask.distributed is not installed; pip install barcontact[dask] "
 DEFAULT_CHUNK = 8
 #: Every dotted key a sweep may set.
 CONFIG_KEYS = tuple(f"{sec}.{key}" for sec, fields in SCHEMA.items() for key in fields)
+#: The most runs one sweep may have.  Each run is validated (about 20 µs) and listed in
+#: sweep.json before any is solved, and solving even the smallest run takes milliseconds:
+#: a larger product is almost always a mistyped --set list.
+MAX_RUNS = 100_000
 #: sweep.csv columns after ``run_id`` and the swept keys.
 METRIC_COLUMNS = ("max_penetration", "tip_deflection", "n_stick", "n_slip", "n_separated",
                   "total_contact_force", "newton_iterations", "converged", "solve_time_s",
@@ -203,6 +207,27 @@ def merged_config(base: dict, values: dict) -> dict:
     return data
 
 
+def check_swept_values(lists: dict[str, list]) -> None:
+    """Each swept value checked on its own against the schema (raises ConfigError), so
+    that a bad value is found in time proportional to the lengths of the lists, not to
+    the number of combinations; the checks across keys follow run by run."""
+    for key, values in lists.items():
+        sec, name = key.split(".", 1)
+        field = SCHEMA[sec][name][0]
+        for value in values:
+            field.check(key, value)
+
+
+def check_size(lists: dict[str, list], zip_: bool) -> None:
+    """Refuse a sweep of more than MAX_RUNS runs before any of them is built."""
+    lengths = [len(v) for v in lists.values()]
+    n = max(lengths) if zip_ else math.prod(lengths)
+    if n > MAX_RUNS:
+        shape = " x ".join(map(str, lengths))
+        raise ConfigError(f"--set: {n} runs ({shape}) exceed the limit of {MAX_RUNS} runs "
+                          f"per sweep; sweep fewer values, or split the sweep")
+
+
 def build_runs(base: dict, lists: dict[str, list], zip_: bool = False) -> list[SweepRun]:
     """Expand and validate: each run's Problem through parse_config (raises ConfigError)."""
     combos = expand(lists, zip_)
@@ -230,6 +255,8 @@ def plan(config: Path, sets: list[str], zip_flag: bool) -> tuple[dict, list[str]
     if not lists:
         raise ConfigError("sweep: nothing to sweep; give --set KEY=v1,v2,... or a [sweep] "
                           "table in the config")
+    check_swept_values(lists)
+    check_size(lists, zip_)
     return base, list(lists), zip_, build_runs(base, lists, zip_)
 
 
