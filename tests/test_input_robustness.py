@@ -211,3 +211,51 @@ def test_a_valid_million_run_sweep_is_refused_by_its_size_at_once(tmp_path):
     p = cli_subprocess("sweep", cfg, "-o", out, "--workers", "1", *MILLION, timeout=30)
     assert_one_line(p.returncode, p.stderr, out, "--set", "1000000 runs", f"{MAX_RUNS}",
                     "10 x 10 x 10 x 10 x 10 x 10")
+
+
+# ------------------------------------------------------------------ SIGINT
+def test_sigint_keeps_every_finished_run_and_resume_finishes_the_rest(tmp_path):
+    """Ctrl-C in a serial sweep: every run whose summary.json exists is complete and in
+    sweep.csv, even inside a partly solved chunk (16 runs in chunks of 8), and --resume
+    runs only the others."""
+    import csv
+    import json
+    import signal
+    import time
+
+    cfg = write(tmp_path / "c.toml", "[mesh]\nnx = 64\nny = 4\n\n[time]\nsteps = 20\n")
+    out = tmp_path / "out"
+    values = ",".join(str(10 * (k + 1)) for k in range(16))
+    args = [sys.executable, "-m", "barcontact", "sweep", str(cfg), "-o", str(out),
+            "--workers", "1", "-q", "--set", f"contact.stiffness={values}"]
+    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and proc.poll() is None:
+        if len(list(out.glob("runs/*/summary.json"))) >= 2:
+            break
+        time.sleep(0.01)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "Traceback" not in err
+    assert len(err.splitlines()) == 1 and "--resume" in err, err
+    done = {p.parent.name for p in out.glob("runs/*/summary.json")}
+    assert 2 <= len(done) < 16, done
+    with open(out / "sweep.csv", newline="") as fh:
+        rows = {r["run_id"]: r for r in csv.DictReader(fh)}
+    assert set(rows) == done
+    for rid in done:
+        assert json.loads((out / "runs" / rid / "summary.json").read_text())["converged"]
+        assert (out / "runs" / rid / "contact.csv").is_file()
+        assert (out / "runs" / rid / "results.h5").is_file()
+        assert rows[rid]["status"] == "ok"
+    before = {rid: (out / "runs" / rid / "summary.json").stat().st_mtime_ns for rid in done}
+    p = subprocess.run(args + ["--resume"], capture_output=True, text=True, timeout=120)
+    assert p.returncode == 0, p.stderr
+    with open(out / "sweep.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert [r["run_id"] for r in rows] == [f"{k:03d}" for k in range(16)]
+    assert all(r["status"] == "ok" for r in rows)
+    # the finished runs were kept, not solved again
+    assert before == {rid: (out / "runs" / rid / "summary.json").stat().st_mtime_ns
+                      for rid in done}

@@ -297,11 +297,11 @@ def test_resume_reruns_only_missing_or_failed_runs(tmp_path, monkeypatch):
     solved: list[float] = []
     real = sw.solve_runs
 
-    def interrupted(problems):
+    def interrupted(problems, on_result=None):
         if len(solved) == 3:
             raise KeyboardInterrupt  # the sweep dies after 3 runs
         solved.extend(p.contact.stiffness for p in problems)
-        return real(problems)
+        return real(problems, on_result)
 
     monkeypatch.setattr(sw, "solve_runs", interrupted)
     rc, _, err = run_cli(*args)
@@ -316,9 +316,9 @@ def test_resume_reruns_only_missing_or_failed_runs(tmp_path, monkeypatch):
     mtime = (out / "runs" / "000" / "summary.json").stat().st_mtime_ns
     solved.clear()
 
-    def recording(problems):
+    def recording(problems, on_result=None):
         solved.extend(p.contact.stiffness for p in problems)
-        return real(problems)
+        return real(problems, on_result)
 
     monkeypatch.setattr(sw, "solve_runs", recording)
     # without --resume the existing OUTDIR is refused
@@ -423,7 +423,8 @@ def test_a_killed_worker_loses_no_finished_run(tmp_path, monkeypatch, when):
     solved = []
     real = sw.solve_runs
     monkeypatch.setattr(sw, "solve_runs",
-                        lambda ps: solved.extend(p.contact.stiffness for p in ps) or real(ps))
+                        lambda ps, on_result=None:
+                        solved.extend(p.contact.stiffness for p in ps) or real(ps, on_result))
     rc, _, err = run_cli(*args, "--workers", "1", "--resume")
     assert rc == 0, err
     assert sorted(solved) == [10.0 * (int(i) + 1) for i in sorted(failed)]

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
-from typing import Iterable, Mapping
+from typing import Callable, Iterable, Mapping
 
 from .problem import Problem
 from .results import Result
 
 
-def solve_many(problem: Problem, overrides: Iterable[Mapping[str, object]]) -> list[Result]:
+def solve_many(problem: Problem, overrides: Iterable[Mapping[str, object]],
+               on_result: Callable[[int, Result], None] | None = None) -> list[Result]:
     """Solve ``problem`` once per override and return the Results in the same order.
 
     Runs that share geometry, material and mesh share the whole fast-path set-up: the
@@ -21,6 +22,8 @@ def solve_many(problem: Problem, overrides: Iterable[Mapping[str, object]]) -> l
     solves ``problem`` itself.  Each Result equals ``barcontact.solve`` of the
     overridden problem; its ``solve_time_s`` counts that run only (the shared set-up is
     counted in the first run that needs it).
+    on_result: optional callable receiving (index, Result) as soon as each run is solved,
+    so that a caller can keep its output if a later run is interrupted.
 
     >>> import barcontact as bc
     >>> p = bc.Problem(mesh=bc.Mesh(16, 2))
@@ -42,4 +45,6 @@ def solve_many(problem: Problem, overrides: Iterable[Mapping[str, object]]) -> l
                 shared[key] = FastShared.build(disc)
             disc.fast_shared = shared[key]
         results.append(run(prob, discretization=disc))
+        if on_result is not None:
+            on_result(len(results) - 1, results[-1])
     return results

@@ -275,34 +275,60 @@ def problem_diff(base: Problem, other: Problem) -> dict:
     return out
 
 
-def solve_runs(problems: list[Problem]) -> list:
+def solve_runs(problems: list[Problem], on_result=None) -> list:
     """Solve problems that share geometry, material and mesh; one Result or exception per
     problem, in order.
 
     The one place that chooses the solver: :func:`barcontact.solve_many` (one set-up for
-    all).  If it raises, the problems are solved one by one so that a single bad run
-    cannot take its chunk down.
+    all).  If it raises, the remaining problems are solved one by one so that a single
+    bad run cannot take its chunk down.  on_result: optional callable receiving (index,
+    Result or exception) as soon as each problem is done.
     """
     import barcontact
+
+    out: list = []
+
+    def done(i, res):
+        out.append(res)
+        if on_result is not None:
+            on_result(i, res)
 
     if len(problems) > 1:
         base = problems[0]
         try:
-            return barcontact.solve_many(base, [problem_diff(base, p) for p in problems])
+            barcontact.solve_many(base, [problem_diff(base, p) for p in problems],
+                                  on_result=done)
+            return out
         except Exception as exc:  # noqa: BLE001 - fall back to isolate the failing run
             log.warning("solve_many failed (%s); solving one by one", exc)
-    out = []
-    for p in problems:
+    for i in range(len(out), len(problems)):
         try:
-            out.append(barcontact.solve(p))
+            res = barcontact.solve(problems[i])
         except Exception as exc:  # noqa: BLE001 - recorded as a failed run
             exc.__sweep_traceback__ = traceback.format_exc()
-            out.append(exc)
+            res = exc
+        done(i, res)
     return out
 
 
+def _run_item(rid: str, res, text: str, outdir: str | None) -> dict:
+    """The outcome dict of one solved run (see :func:`solve_chunk`); writes its files
+    into outdir/runs/<rid>/ when outdir is given."""
+    if isinstance(res, BaseException):
+        return {"run_id": rid, "error": f"{type(res).__name__}: {res}",
+                "traceback": getattr(res, "__sweep_traceback__", None)}
+    if outdir is None:
+        return {"run_id": rid, "result": res}
+    try:
+        write_run_files(res, Path(outdir) / "runs" / rid, text)
+        return {"run_id": rid, "row": metrics_from_result(res)}
+    except Exception as exc:  # noqa: BLE001 - e.g. OUTDIR not reachable here
+        return {"run_id": rid, "error": f"cannot write runs/{rid}: {type(exc).__name__}: {exc}",
+                "traceback": traceback.format_exc()}
+
+
 def solve_chunk(items: list[tuple[str, Problem, str]], quiet: bool = True,
-                outdir: str | None = None) -> list[dict]:
+                outdir: str | None = None, on_run=None) -> list[dict]:
     """The task run on a worker: solve [(run_id, Problem, config text)] and return one
     dict per run: ``run_id``, ``result`` (the Result, when the caller writes the files),
     ``row`` (the sweep.csv metrics, when the files were written here), ``error`` and
@@ -310,37 +336,37 @@ def solve_chunk(items: list[tuple[str, Problem, str]], quiet: bool = True,
 
     outdir: when given (the worker can reach the sweep's OUTDIR: same machine or a shared
     file system), each run's files are written here, into OUTDIR/runs/<id>/, as soon as
-    its chunk is solved, and only the small rows travel back.
+    that run is solved, and only the small rows travel back; an interrupted chunk keeps
+    the runs it finished.
+    on_run: optional callable receiving each run's dict as soon as it is ready.
     quiet: silence the package's own log records (a failed step logs an ERROR) while the
     chunk runs; the sweep reports failures in sweep.csv instead.
     """
     pkg_log = logging.getLogger("barcontact")
     old_level = pkg_log.level
+    out: list[dict] = []
+
+    def done(i, res):
+        rid, _, text = items[i]
+        out.append(_run_item(rid, res, text, outdir))
+        if on_run is not None:
+            on_run(out[-1])
+
     if quiet:
         pkg_log.setLevel(logging.CRITICAL)
     try:
-        results = solve_runs([p for _, p, _ in items])
+        results = solve_runs([p for _, p, _ in items], on_result=done)
+        for i in range(len(out), len(results)):  # a solve_runs that did not report
+            done(i, results[i])
     except Exception as exc:  # noqa: BLE001
         tb = traceback.format_exc()
-        return [{"run_id": rid, "error": f"{type(exc).__name__}: {exc}", "traceback": tb}
-                for rid, _, _ in items]
+        for rid, _, _ in items[len(out):]:
+            out.append({"run_id": rid, "error": f"{type(exc).__name__}: {exc}",
+                        "traceback": tb})
+            if on_run is not None:
+                on_run(out[-1])
     finally:
         pkg_log.setLevel(old_level)
-    out = []
-    for (rid, _, text), res in zip(items, results):
-        if isinstance(res, BaseException):
-            out.append({"run_id": rid, "error": f"{type(res).__name__}: {res}",
-                        "traceback": getattr(res, "__sweep_traceback__", None)})
-        elif outdir is None:
-            out.append({"run_id": rid, "result": res})
-        else:
-            try:
-                write_run_files(res, Path(outdir) / "runs" / rid, text)
-                out.append({"run_id": rid, "row": metrics_from_result(res)})
-            except Exception as exc:  # noqa: BLE001 - e.g. OUTDIR not reachable here
-                out.append({"run_id": rid, "error": f"cannot write runs/{rid}: "
-                                                    f"{type(exc).__name__}: {exc}",
-                            "traceback": traceback.format_exc()})
     return out
 
 
@@ -602,7 +628,10 @@ class SerialEngine:
 
     def run(self, chunks, items, outdir, on_done) -> None:
         for chunk in chunks:
-            on_done(chunk, solve_chunk(items(chunk), self.quiet, outdir), None)
+            by_id = {r.run_id: r for r in chunk}
+            # each run is recorded as soon as it is solved, not when its chunk is
+            solve_chunk(items(chunk), self.quiet, outdir,
+                        on_run=lambda item: on_done([by_id[item["run_id"]]], [item], None))
 
     def close(self) -> None:
         pass
@@ -824,14 +853,19 @@ def cmd_sweep(args) -> int:
             table.write()
             progress.advance(len(chunk), n_fail)
 
+        interrupted = False
         try:
             if todo:
                 engine.run(make_chunks(todo, engine.n_workers, args.chunk_size), items,
                            str(out.resolve()) if engine.writes_files else None, on_done)
+        except KeyboardInterrupt:
+            interrupted = True
         finally:
             progress.close()
     finally:
         engine.close()
+    if interrupted:
+        return _interrupted(table, todo, out)
     plot_sweep(table, out / "sweep.png")
     failed = [rid for rid, row in table.rows.items() if row["status"] != "ok"]
     if not args.quiet:
@@ -845,6 +879,22 @@ def cmd_sweep(args) -> int:
               file=sys.stderr)
         return EXIT_NO_CONVERGENCE
     return EXIT_OK
+
+
+def _interrupted(table: SweepTable, todo: list[SweepRun], out: Path) -> int:
+    """After Ctrl-C: sweep.csv with every run whose files are complete (a worker, or the
+    interrupt itself, may have got between a run's summary.json and its row), one line
+    that names --resume, exit code 130."""
+    for run in todo:
+        if run.run_id not in table.rows:
+            row = read_run_dir(out / "runs" / run.run_id, run.problem)
+            if row is not None:
+                table.set(run, row, write=False)
+    table.write()
+    print(f"barcontact: sweep interrupted: {len(table.rows)}/{len(table.runs)} runs finished "
+          f"are kept in {out}/sweep.csv; repeat the command with --resume to run the rest",
+          file=sys.stderr)
+    return 130
 
 
 def _write_error(run_dir: Path, message: str, tb: str | None) -> None:
