@@ -12,11 +12,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from barcontact.config import (MAX_CONFIG_BYTES, MAX_MAGNITUDE, MIN_MAGNITUDE, ConfigError,
-                               parse_config)
+from barcontact.config import ConfigError, parse_config
 from barcontact.obstacles import gap
 from barcontact.problem import Obstacle
 from runhelpers import run_cli, write
+
+#: The promises themselves, not read from the code: a config of at most 16 MiB, numbers
+#: of magnitude 1e-30 to 1e30 (or 0).
+MAX_CONFIG_BYTES = 16 * 2**20
+MAX_MAGNITUDE = 1e30
 
 SMALL = "[mesh]\nnx = 8\nny = 2\n\n[time]\nsteps = 2\n"
 CIRCLE = SMALL + '\n[obstacle]\nkind = "circular"\ncenter = [0.5, -1.0]\nradius = 0.9\n'
@@ -67,7 +71,9 @@ def test_a_config_over_16_mib_is_refused(tmp_path):
     out = tmp_path / "out"
     rc, _, err = run_cli("run", cfg, "-o", out)
     assert_one_line(rc, err, out, "big.toml", "larger than 16 MiB")
-    assert MAX_CONFIG_BYTES == 16 * 2**20
+    cfg.write_bytes(SMALL.encode().ljust(MAX_CONFIG_BYTES, b" "))  # exactly 16 MiB: fine
+    rc, _, err = run_cli("run", cfg, "-o", out, "-q")
+    assert rc == 0, err
 
 
 # ------------------------------------------------------------------ overflow
@@ -90,7 +96,7 @@ OVERFLOWING = [
 def test_values_whose_products_overflow_are_refused(tmp_path, key, text):
     out = tmp_path / "out"
     rc, _, err = run_cli("run", write(tmp_path / "c.toml", text), "-o", out)
-    assert_one_line(rc, err, out, key, "magnitude", f"{MIN_MAGNITUDE:g}", f"{MAX_MAGNITUDE:g}")
+    assert_one_line(rc, err, out, key, "magnitude in [1e-30, 1e+30]")
 
 
 def test_the_magnitude_bounds_keep_zero_and_everyday_values_valid():
@@ -204,12 +210,10 @@ def test_a_bad_value_in_a_million_run_sweep_is_refused_at_once(tmp_path):
 
 
 def test_a_valid_million_run_sweep_is_refused_by_its_size_at_once(tmp_path):
-    from barcontact.sweep import MAX_RUNS
-
     cfg = write(tmp_path / "c.toml", SMALL)
     out = tmp_path / "out"
     p = cli_subprocess("sweep", cfg, "-o", out, "--workers", "1", *MILLION, timeout=30)
-    assert_one_line(p.returncode, p.stderr, out, "--set", "1000000 runs", f"{MAX_RUNS}",
+    assert_one_line(p.returncode, p.stderr, out, "--set", "1000000 runs", "limit of 100000 runs",
                     "10 x 10 x 10 x 10 x 10 x 10")
 
 
