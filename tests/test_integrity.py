@@ -5,6 +5,7 @@ BLAS configuration that produced the numbers is recorded and compared on resume.
 from __future__ import annotations
 
 import json
+import re
 import shutil
 from pathlib import Path
 
@@ -53,7 +54,7 @@ def _refused_everywhere(out: Path, cfg: Path, words: str) -> None:
     """read_result raises; plot and run --resume exit 2 with one line and change nothing."""
     h5 = out / "results.h5"
     before = h5.read_bytes()
-    with pytest.raises(ResultsFileError, match=words):
+    with pytest.raises(ResultsFileError, match=re.escape(words)):
         bc.read_result(h5)
     for args in (("plot", out), ("run", cfg, "-o", out, "--resume", "-q")):
         rc, _, err = run_cli(*args)

@@ -23,3 +23,11 @@ def _controller() -> ThreadpoolController:
 def single_blas_thread():
     """A context manager running its block with one BLAS thread."""
     return _controller().limit(limits=1, user_api="blas")
+
+
+def blas_configuration() -> list[dict]:
+    """The BLAS libraries loaded in this process: internal_api (openblas, mkl, ...),
+    version and num_threads each.  Dense factorisations are bit-identical only for the
+    same configuration (a 1536-element LU differs at 1e-14 between one and two threads)."""
+    return [{k: lib.get(k) for k in ("internal_api", "version", "num_threads")}
+            for lib in _controller().info() if lib.get("user_api") == "blas"]

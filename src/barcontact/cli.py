@@ -151,7 +151,8 @@ def cmd_run(args) -> int:
         log.info("resuming %s after step %d of %d", out, done, problem.time.steps)
         # Keep the config text of the run being continued (the problem is the same).
         original = read_stored_config(out / H5_NAME)
-        writer = ResultsWriter.from_result(out, acc, text if original is None else original)
+        writer = ResultsWriter.from_result(out, acc, text if original is None else original,
+                                           environment=_stored_environment(out / H5_NAME))
     else:
         prepare_outdir(out, args.overwrite, resumable=True)
         grid = Grid(problem.geometry, problem.mesh)
@@ -236,8 +237,12 @@ def _stored_run(out: Path, problem, read_result, ResultsFileError):
     h5 = out / H5_NAME
     if not h5.is_file():
         raise UsageError(f"resume: {h5} not found; nothing to resume (run without --resume)")
+    from .h5io import ResultsDamagedError
+
     try:
         stored = read_result(h5)
+    except ResultsDamagedError as exc:  # its message is complete: "results: ... damaged"
+        raise UsageError(str(exc)) from None
     except (ResultsFileError, OSError, KeyError) as exc:
         raise UsageError(f"resume: cannot read {h5}: {exc}") from None
     old, new = problem_to_dict(stored.problem), problem_to_dict(problem)
@@ -262,6 +267,22 @@ def _stored_run(out: Path, problem, read_result, ResultsFileError):
         logging.getLogger("barcontact.run").warning(
             "resume: %s was written by barcontact %s, this is %s; the continued steps may "
             "differ from an uninterrupted run", h5, written_by, __version__)
+    return stored
+
+
+def _stored_environment(h5: Path) -> dict | None:
+    """The BLAS/numpy record of the run being continued (kept in the continued file:
+    its first steps came from there), with a warning if this process differs."""
+    from .h5io import current_environment, environment_differences, read_environment
+
+    stored = read_environment(h5)
+    if stored is not None:
+        changed = environment_differences(stored, current_environment())
+        if changed:
+            logging.getLogger("barcontact.run").warning(
+                "resume: the BLAS/numpy configuration differs from the one that wrote %s "
+                "(%s); the continued steps may differ from an uninterrupted run in the "
+                "last bits", h5, ", ".join(changed))
     return stored
 
 

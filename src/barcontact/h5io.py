@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import logging
 import os
 import shutil
 import time
@@ -26,13 +27,16 @@ from xml.sax.saxutils import escape
 
 import numpy as np
 
+from .h5check import (DIGEST_ATTR, RUN_ROOT_ATTRS, group_values, seal, typed, unexpected,
+                      verify)
 from .mesh import Grid
 from .problem import (Contact, Friction, Geometry, Load, Material, Mesh, Model, Obstacle,
                       Problem, SolverOptions, TimeGrid)
 from .results import Result, StepRecord, atomic_write_text, temp_file
 
 FORMAT = "barcontact-results"
-FORMAT_VERSION = 1
+#: 2: every group carries a SHA-256 digest of its members (see h5check); 1: none.
+FORMAT_VERSION = 2
 H5_NAME = "results.h5"
 XDMF_NAME = "results.xdmf"
 
@@ -42,8 +46,17 @@ _SECTIONS = {"geometry": Geometry, "material": Material, "mesh": Mesh, "load": L
 _UNSTORABLE = ("body_x", "body_y")  # callables: not stored (see problem_to_dict)
 
 
+log = logging.getLogger(__name__)
+
+
 class ResultsFileError(ValueError):
-    """results.h5 is missing, not a barcontact results file, or of another version."""
+    """results.h5 is missing, not a barcontact results file, of another version, or
+    damaged or malformed (:class:`ResultsDamagedError`)."""
+
+
+class ResultsDamagedError(ResultsFileError):
+    """results.h5 fails its digest or holds a malformed value; the message is one
+    complete line (``results: PATH is damaged (...); ...``)."""
 
 
 # ------------------------------------------------------------------ Problem <-> dict
@@ -92,7 +105,8 @@ def _str(v: str):
     return np.array(v, dtype=h5py.string_dtype("utf-8"))
 
 
-def _write_header(f, problem: Problem, x, y, gap, config_text: str | None) -> None:
+def _write_header(f, problem: Problem, x, y, gap, config_text: str | None,
+                  environment: dict | None = None) -> None:
     grid = Grid(problem.geometry, problem.mesh)
     f.attrs["format"] = FORMAT
     f.attrs["format_version"] = FORMAT_VERSION
@@ -121,7 +135,57 @@ def _write_header(f, problem: Problem, x, y, gap, config_text: str | None) -> No
     ln.create_dataset("grid_nodes", data=grid.bottom_u_dofs.astype(np.int64))
     ln.create_dataset("gap", data=np.asarray(gap, dtype=np.float64))
     ln.create_dataset("weights", data=grid.line_weights.astype(np.float64))
+    for g in (inp, m, ln):
+        seal(g)
     f.create_group("steps")
+    _write_environment(f, environment)
+
+
+def _write_environment(f, environment: dict | None) -> None:
+    # Advisory (not digested): what produced the numbers, compared by --resume.
+    env = f.require_group("environment")
+    for k, v in (environment or current_environment()).items():
+        env.attrs[k] = v
+
+
+def current_environment() -> dict:
+    """The numerical libraries of this process, as stored in ``/environment``: numpy and
+    scipy versions, and the BLAS libraries (JSON list of internal_api, version,
+    num_threads), on which the last bits of the results depend."""
+    import scipy
+
+    from ._blas import blas_configuration
+
+    return {"numpy_version": np.__version__, "scipy_version": scipy.__version__,
+            "blas": json.dumps(blas_configuration())}
+
+
+def read_environment(path) -> dict | None:
+    """The ``/environment`` attributes of a results file (None if it has none)."""
+    import h5py
+
+    with h5py.File(path, "r") as f:
+        if "environment" not in f:
+            return None
+        return {k: str(v) for k, v in f["environment"].attrs.items()}
+
+
+def environment_differences(stored: dict, current: dict) -> list[str]:
+    """What differs between two :func:`current_environment` records, one phrase each
+    (``numpy 1.26.4 -> 2.1.0``, ``openblas num_threads 1 -> 2``)."""
+    out = [f"{k.split('_')[0]} {stored.get(k)} -> {current[k]}"
+           for k in ("numpy_version", "scipy_version") if stored.get(k) != current[k]]
+    try:
+        old = json.loads(stored.get("blas", "[]"))
+    except ValueError:
+        old = []
+    new = json.loads(current["blas"])
+    if len(old) != len(new):
+        return out + [f"BLAS libraries {old} -> {new}"]
+    for a, b in zip(old, new):
+        name = b.get("internal_api")
+        out += [f"{name} {k} {a.get(k)} -> {b[k]}" for k in b if a.get(k) != b[k]]
+    return out
 
 
 def step_group_name(n: int) -> str:
@@ -161,6 +225,7 @@ def _write_step(f, rec: StepRecord, newton, bisections) -> None:
     ld = np.zeros((nx1, 3))
     ld[:, 0], ld[:, 1] = u[0], w
     g.create_dataset("line_displacement", data=ld)
+    seal(g)
 
 
 def _bisection_table(bisections) -> np.ndarray:
@@ -191,6 +256,7 @@ def _write_run(f, result: Result) -> None:
     r.create_dataset("failed_bisections", data=_bisection_table(failed))
     if result.final_state is not None:
         r.create_dataset("final_state", data=np.asarray(result.final_state, dtype=np.float64))
+    seal(r, root=f)
 
 
 def _fsync(path: Path) -> None:
@@ -240,10 +306,12 @@ class ResultsWriter:
     no steps; ``append(rec)`` adds one converged step; ``finish(result)`` records how the
     run ended.  ``ResultsWriter.from_result(outdir, result, config_text)`` starts from the
     steps of an earlier Result (``--resume``).  ``io_time_s`` is the wall time spent here.
+    ``environment`` (default: this process's, :func:`current_environment`) is what
+    ``/environment`` records.
     """
 
     def __init__(self, outdir, problem: Problem, x, y, gap, config_text: str | None,
-                 result: Result | None = None):
+                 result: Result | None = None, environment: dict | None = None):
         t0 = time.perf_counter()
         self.outdir = Path(outdir)
         self.h5 = self.outdir / H5_NAME
@@ -254,7 +322,7 @@ class ResultsWriter:
         self.solve_time_s = 0.0
         remove_stale_temporaries(self.outdir)
         with _Replace(self.h5, copy=False) as f:
-            _write_header(f, problem, x, y, gap, config_text)
+            _write_header(f, problem, x, y, gap, config_text, environment)
             if result is not None:
                 for k, rec in enumerate(_records(result)):
                     _write_step(f, rec, _newton_at(result, k), _bisections_at(result, rec.step))
@@ -274,9 +342,10 @@ class ResultsWriter:
                                                [g[1] for g in self._grids]))
 
     @classmethod
-    def from_result(cls, outdir, result: Result, config_text: str | None) -> "ResultsWriter":
+    def from_result(cls, outdir, result: Result, config_text: str | None,
+                    environment: dict | None = None) -> "ResultsWriter":
         return cls(outdir, result.problem, result.x, result.y, result.gap, config_text,
-                   result=result)
+                   result=result, environment=environment)
 
     def append(self, rec: StepRecord, solve_time_s: float | None = None) -> None:
         """Add one converged step (its bisections from ``rec.bisections``); its solve
@@ -363,14 +432,99 @@ def write_outputs(result: Result, outdir, config_text: str | None = None) -> Non
 
 
 # --------------------------------------------------------------------- reading
-def read_config_text(path) -> str | None:
-    """The config TOML stored verbatim in a results file (None if it was not given)."""
+class _Reader:
+    """Reads the groups of an open results.h5, each verified against its digest (files
+    of format version 1 have none: they are read unverified, with a warning)."""
+
+    def __init__(self, path: Path, f, warn: bool = True):
+        self.path, self.f = path, f
+        try:
+            self.verified = int(f.attrs.get("format_version", 1)) >= 2 or (
+                "input" in f and DIGEST_ATTR in f["input"].attrs)
+        except (TypeError, ValueError, OSError, KeyError, RuntimeError):
+            self.verified = True  # an unreadable version is damage, not an old file
+        if not self.verified and warn:
+            log.warning("results: %s cannot be verified: it was written by format version 1 "
+                        "(no checksums); damage in it goes unnoticed", path)
+
+    def damaged(self, what: str) -> ResultsFileError:
+        return ResultsDamagedError(f"results: {self.path} is damaged ({what}); it cannot be "
+                                   f"trusted: restore a copy or compute the run again")
+
+    def bad(self, what: str) -> ResultsFileError:
+        """An inconsistency: damage in a verified file, else a malformed old file."""
+        if self.verified:
+            return self.damaged(what)
+        return ResultsDamagedError(f"results: {self.path} is malformed ({what}); it was not "
+                                   f"written by barcontact as it stands")
+
+    def group(self, path: str, label: str, known, root: bool = False) -> dict:
+        """The values of group ``path`` (see :func:`h5check.group_values`), verified."""
+        try:
+            if path not in self.f:
+                raise self.bad(f"{label} is missing")
+            g = self.f[path]
+            values = group_values(g, self.f if root else None)
+            stored = g.attrs.get(DIGEST_ATTR)
+        except ResultsFileError:
+            raise
+        except _HDF5_ERRORS as exc:
+            raise self.damaged(f"HDF5 cannot read {label}: {exc}") from None
+        if self.verified:
+            problem = verify(label, stored, values)
+            if problem:
+                raise self.damaged(problem)
+        try:
+            unexpected(label, values, known)
+        except ValueError as exc:
+            raise self.bad(str(exc)) from None
+        return values
+
+    def typed(self, label: str, values: dict, key: str, kind: str, shape=None):
+        try:
+            return typed(label, values, key, kind, shape)
+        except ValueError as exc:
+            raise self.bad(str(exc)) from None
+
+
+_INPUT = ("config_toml", "problem_json", "@config_given")
+_MESH = ("x", "y", "nodes", "quads", "@nx", "@ny", "@a", "@b")
+_LINE = ("nodes", "segments", "grid_nodes", "gap", "weights")
+_STEP_ARRAYS = ("u", "w", "penetration", "pressure", "traction", "status", "stress", "v",
+                "residuals", "active_set_changes", "bisections", "displacement",
+                "line_displacement")
+_STEP = _STEP_ARRAYS + ("@step", "@time", "@newton_iterations", "@krylov_iterations",
+                        "@strategy", "@rounding_limited")
+_RUN = ("last_residuals", "failed_bisections", "final_state") + tuple(
+    "/" + k for k in RUN_ROOT_ATTRS)
+
+
+def _open(path) -> tuple[Path, object]:
     import h5py
 
-    with h5py.File(path, "r") as f:
-        if not f["input"].attrs.get("config_given", True):
-            return None
-        return f["input/config_toml"][()].decode("utf-8")
+    path = Path(path)
+    if not path.is_file():
+        raise ResultsFileError(f"{path}: no such results file")
+    try:
+        return path, h5py.File(path, "r")
+    except OSError as exc:
+        raise ResultsFileError(f"{path}: not a readable HDF5 file ({exc})") from None
+
+
+def read_config_text(path) -> str | None:
+    """The config TOML stored verbatim in a results file (None if it was not given).
+
+    Raises :class:`ResultsFileError` if ``/input`` is damaged or malformed."""
+    path, f = _open(path)
+    with f:
+        rd = _Reader(path, f, warn=False)
+        try:
+            inp = rd.group("input", "/input", _INPUT)
+        except _HDF5_ERRORS as exc:
+            raise rd.damaged(f"HDF5 error: {exc}") from None
+        text = rd.typed("/input", inp, "config_toml", "str")
+        given = rd.typed("/input", inp, "@config_given", "bool")
+    return text if given else None
 
 
 def read_result(path) -> Result:
@@ -378,62 +532,132 @@ def read_result(path) -> Result:
 
     For a file whose run did not finish (it was killed), ``converged`` is False,
     ``failed_step`` is None and ``message`` says how many steps the file holds.
-    Raises :class:`ResultsFileError` for a file that is not a barcontact results file.
-    """
-    import h5py
+    Every value is checked against the SHA-256 digest stored with it.
 
-    path = Path(path)
-    if not path.is_file():
-        raise ResultsFileError(f"{path}: no such results file")
-    try:
-        f = h5py.File(path, "r")
-    except OSError as exc:
-        raise ResultsFileError(f"{path}: not a readable HDF5 file ({exc})") from None
+    Raises
+    ------
+    ResultsFileError
+        The file is not a barcontact results file, is of a newer format, or is damaged
+        or malformed (one line naming the first bad value, e.g. ``checksum mismatch in
+        step 3 'u'``).  A file of format version 1 (no digests) is read with a warning.
+    """
+    path, f = _open(path)
     with f:
-        if f.attrs.get("format") != FORMAT:
-            raise ResultsFileError(f"{path}: not a barcontact results file")
-        if int(f.attrs["format_version"]) > FORMAT_VERSION:
-            raise ResultsFileError(f"{path}: format version {f.attrs['format_version']} is "
-                                   f"newer than this barcontact reads ({FORMAT_VERSION})")
-        problem = problem_from_dict(json.loads(f["input/problem_json"][()].decode("utf-8")))
-        res = Result(problem=problem, x=f["mesh/x"][()], y=f["mesh/y"][()],
-                     gap=f["line/gap"][()])
-        ny, nx = int(f["mesh"].attrs["ny"]), int(f["mesh"].attrs["nx"])
-        for name in sorted(f["steps"]):
-            g = f["steps"][name]
-            n = int(g.attrs["step"])
-            res.steps.append(n)
-            res.times.append(np.float64(g.attrs["time"]))
-            for k in ("u", "w", "penetration", "pressure", "traction", "status"):
-                res.records[k].append(g[k][()])
-            res.records["stress"].append(g["stress"][()].reshape(ny, nx, 3))
-            if "v" in g:
-                res.records["v"].append(g["v"][()])
-            res.newton_iterations.append(int(g.attrs["newton_iterations"]))
-            res.krylov_iterations.append(int(g.attrs["krylov_iterations"]))
-            res.strategies.append(str(g.attrs["strategy"]))
-            if hasattr(res, "rounding_limited"):
-                res.rounding_limited.append(bool(g.attrs.get("rounding_limited", False)))
-            res.residuals.append([float(v) for v in g["residuals"][()]])
-            res.active_set_changes.append([int(v) for v in g["active_set_changes"][()]])
-            res.bisections.extend(_bisection_dicts(n, g["bisections"][()]))
-        res.solve_time_s = float(f.attrs["solve_time_s"])
-        if f.attrs["run_state"] == "finished":
-            res.converged = bool(f.attrs["converged"])
-            fs = int(f.attrs["failed_step"])
-            res.failed_step = None if fs < 0 else fs
-            res.message = str(f.attrs["message"])
-            res.last_residuals = [float(v) for v in f["run/last_residuals"][()]]
-            if res.failed_step is not None:
-                res.bisections.extend(_bisection_dicts(res.failed_step,
-                                                       f["run/failed_bisections"][()]))
-            if "final_state" in f["run"]:
-                res.final_state = f["run/final_state"][()]
-        else:
-            res.converged = False
-            res.message = (f"interrupted: the file holds {len(res.steps)} of "
-                           f"{problem.time.steps} steps; the run did not finish")
+        try:
+            return _read(path, f)
+        except ResultsFileError:
+            raise
+        except _HDF5_ERRORS as exc:  # damaged HDF5 structure, outside any one value
+            raise _Reader(path, f, warn=False).damaged(f"HDF5 error: {exc}") from None
+
+
+#: What h5py raises on a damaged file (KeyError, RuntimeError: a bad object header, ...).
+_HDF5_ERRORS = (OSError, KeyError, RuntimeError, ValueError, TypeError)
+
+
+def _read(path: Path, f) -> Result:
+    if f.attrs.get("format") != FORMAT:
+        raise ResultsFileError(f"{path}: not a barcontact results file")
+    rd = _Reader(path, f)
+    version = rd.typed("root", dict(f.attrs), "format_version", "int")
+    if int(version) > FORMAT_VERSION:
+        raise ResultsFileError(f"{path}: format version {version} is "
+                               f"newer than this barcontact reads ({FORMAT_VERSION})")
+    res, nx, ny = _read_header(rd)
+    for name in sorted(f["steps"]):
+        _read_step(rd, name, res, nx, ny)
+    _read_run(rd, res)
     return res
+
+
+def _read_header(rd: _Reader) -> tuple[Result, int, int]:
+    inp = rd.group("input", "/input", _INPUT)
+    rd.typed("/input", inp, "config_toml", "str")
+    rd.typed("/input", inp, "@config_given", "bool")
+    text = rd.typed("/input", inp, "problem_json", "str")
+    try:
+        data = json.loads(text)
+    except ValueError as exc:
+        raise rd.bad(f"/input 'problem_json': not valid JSON ({exc})") from None
+    try:
+        if not isinstance(data, dict):
+            raise TypeError("expected a JSON object {section: {field: value}}")
+        problem = problem_from_dict(data)
+    except (TypeError, ValueError, AttributeError) as exc:
+        raise rd.bad(f"/input 'problem_json': not a Problem ({exc})") from None
+    mesh = rd.group("mesh", "/mesh", _MESH)
+    nx, ny = (int(rd.typed("/mesh", mesh, k, "int")) for k in ("@nx", "@ny"))
+    if (nx, ny) != (problem.mesh.nx, problem.mesh.ny):
+        raise rd.bad(f"/mesh is {nx} x {ny} but problem_json says "
+                     f"{problem.mesh.nx} x {problem.mesh.ny}")
+    line = rd.group("line", "/line", _LINE)
+    res = Result(problem=problem, x=rd.typed("/mesh", mesh, "x", "float array", (nx + 1,)),
+                 y=rd.typed("/mesh", mesh, "y", "float array", (ny + 1,)),
+                 gap=rd.typed("/line", line, "gap", "float array", (nx + 1,)))
+    return res, nx, ny
+
+
+def _read_step(rd: _Reader, name: str, res: Result, nx: int, ny: int) -> None:
+    label = f"step {int(name)}" if name.isdigit() else f"/steps/{name}"
+    g = rd.group(f"steps/{name}", label, _STEP)
+    n = int(rd.typed(label, g, "@step", "int"))
+    if step_group_name(n) != name:
+        raise rd.bad(f"{label} attribute 'step': {n} differs from its group name")
+    res.steps.append(n)
+    res.times.append(np.float64(rd.typed(label, g, "@time", "real")))
+    node = (nx + 1,)
+    shapes = {"u": (ny + 1, nx + 1), "w": node, "penetration": node, "pressure": node,
+              "traction": node}
+    for k, shape in shapes.items():
+        res.records[k].append(rd.typed(label, g, k, "float array", shape))
+    res.records["status"].append(rd.typed(label, g, "status", "int array", node))
+    stress = rd.typed(label, g, "stress", "float array", (nx * ny, 3))
+    res.records["stress"].append(stress.reshape(ny, nx, 3))
+    if "v" in g:
+        res.records["v"].append(rd.typed(label, g, "v", "float array", (ny + 1, nx + 1)))
+    for k in ("displacement", "line_displacement"):  # derived; checked, not returned
+        rd.typed(label, g, k, "float array", (None, 3))
+    res.newton_iterations.append(int(rd.typed(label, g, "@newton_iterations", "int")))
+    res.krylov_iterations.append(int(rd.typed(label, g, "@krylov_iterations", "int")))
+    res.strategies.append(str(rd.typed(label, g, "@strategy", "str")))
+    if hasattr(res, "rounding_limited"):
+        res.rounding_limited.append(
+            bool(rd.typed(label, g, "@rounding_limited", "bool"))
+            if "@rounding_limited" in g else False)
+    res.residuals.append([float(v) for v in rd.typed(label, g, "residuals", "float array",
+                                                     (None,))])
+    res.active_set_changes.append(
+        [int(v) for v in rd.typed(label, g, "active_set_changes", "int array", (None,))])
+    res.bisections.extend(_bisection_dicts(
+        n, rd.typed(label, g, "bisections", "float array", (None, 3))))
+
+
+def _read_run(rd: _Reader, res: Result) -> None:
+    root = {k: v for k, v in rd.f.attrs.items()}
+    res.solve_time_s = float(rd.typed("root", root, "solve_time_s", "real"))
+    state = rd.typed("root", root, "run_state", "str")
+    if state == "running":
+        res.converged = False
+        res.message = (f"interrupted: the file holds {len(res.steps)} of "
+                       f"{res.problem.time.steps} steps; the run did not finish")
+        return
+    if state != "finished":
+        raise rd.bad(f"root attribute 'run_state': expected 'running' or 'finished', "
+                     f"got {state!r}")
+    if "run" not in rd.f:
+        raise rd.bad("run_state is 'finished' but /run is missing")
+    run = rd.group("run", "/run", _RUN, root=True)
+    res.converged = bool(rd.typed("root", root, "converged", "bool"))
+    fs = int(rd.typed("root", root, "failed_step", "int"))
+    res.failed_step = None if fs < 0 else fs
+    res.message = str(rd.typed("root", root, "message", "str"))
+    res.last_residuals = [float(v) for v in rd.typed("/run", run, "last_residuals",
+                                                     "float array", (None,))]
+    failed = rd.typed("/run", run, "failed_bisections", "float array", (None, 3))
+    if res.failed_step is not None:
+        res.bisections.extend(_bisection_dicts(res.failed_step, failed))
+    if "final_state" in run:
+        res.final_state = rd.typed("/run", run, "final_state", "float array", (None,))
 
 
 def _bisection_dicts(step: int, table) -> list[dict]:

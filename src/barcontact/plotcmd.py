@@ -39,7 +39,7 @@ def register(subparsers) -> None:
 
 def cmd_plot(args) -> int:
     from .cli import EXIT_OK, UsageError
-    from .h5io import H5_NAME, ResultsFileError, read_result
+    from .h5io import H5_NAME, ResultsDamagedError, ResultsFileError, read_result
 
     if not math.isfinite(args.scale) or args.scale <= 0:
         raise UsageError(f"--scale: expected a finite number > 0, got {args.scale!r}")
@@ -49,6 +49,8 @@ def cmd_plot(args) -> int:
                          f"{args.outdir}' first")
     try:
         result = read_result(h5)
+    except ResultsDamagedError as exc:  # its message is complete: "results: ... damaged"
+        raise UsageError(str(exc)) from None
     except (ResultsFileError, OSError) as exc:
         raise UsageError(f"plot: cannot read {h5}: {exc}") from None
     if not result.steps:

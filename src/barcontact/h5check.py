@@ -1,0 +1,138 @@
+"""Digests and type checks for results.h5: a damaged or malformed file is refused with one
+line that says where, instead of being read (or resumed) as if it were sound.
+
+Every group of results.h5 (``/input``, ``/mesh``, ``/line``, each ``/steps/NNNNNN``,
+``/run``) carries an attribute ``sha256``: a JSON object mapping each member (dataset
+``name``, attribute ``@name``; for ``/run`` also the root attributes ``/name`` that the
+end of the run sets) to the SHA-256 of its value.  The digest is computed from the values
+read back through h5py once the group is complete, and is written last, so it does not
+depend on how the file is updated (copy and rename, or in place).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+
+import numpy as np
+
+DIGEST_ATTR = "sha256"
+#: Root attributes that the end of a run sets; the digest of ``/run`` covers them.
+RUN_ROOT_ATTRS = ("run_state", "converged", "failed_step", "message")
+
+
+def canonical(value) -> bytes:
+    """Type-tagged bytes of a value as h5py returns it (str and bytes both as UTF-8)."""
+    if isinstance(value, bytes):
+        value = value.decode("utf-8", "surrogateescape")
+    if isinstance(value, str):
+        return b"str:" + value.encode("utf-8", "surrogateescape")
+    arr = np.asarray(value)
+    if arr.dtype.kind in "OSU":  # string arrays: barcontact writes none, but hash them too
+        return b"obj:" + repr(arr.tolist()).encode("utf-8", "surrogateescape")
+    return f"{arr.dtype.str}{arr.shape}:".encode() + np.ascontiguousarray(arr).tobytes()
+
+
+def group_values(g, root=None) -> dict:
+    """Every dataset (``name``) and attribute (``@name``) of h5py group ``g``, read, and
+    with ``root`` (the file) the run-end root attributes (``/name``) that are present."""
+    import h5py
+
+    values = {}
+    for name, obj in g.items():
+        values[name] = obj[()] if isinstance(obj, h5py.Dataset) else obj
+    for k, v in g.attrs.items():
+        if k != DIGEST_ATTR:
+            values["@" + k] = v
+    if root is not None:
+        values.update({"/" + k: root.attrs[k] for k in RUN_ROOT_ATTRS if k in root.attrs})
+    return values
+
+
+def digests(values: dict) -> dict:
+    """{member: SHA-256 hex digest} of :func:`group_values` output."""
+    return {k: hashlib.sha256(canonical(v)).hexdigest() for k, v in values.items()}
+
+
+def seal(g, root=None) -> None:
+    """Write the digest attribute of a complete group (last, after all its members)."""
+    g.attrs[DIGEST_ATTR] = json.dumps(digests(group_values(g, root)), sort_keys=True)
+
+
+def member(label: str, key: str) -> str:
+    """How a member is named in messages: ``step 3 'u'``, ``step 3 attribute 'time'``."""
+    if key.startswith("/"):
+        return f"root attribute '{key[1:]}'"
+    if key.startswith("@"):
+        return f"{label} attribute '{key[1:]}'"
+    return f"{label} '{key}'"
+
+
+def verify(label: str, stored, values: dict) -> str | None:
+    """What is wrong with group ``label`` given its stored digest attribute, or None."""
+    if stored is None:
+        return f"{label} has no checksum"
+    try:
+        table = json.loads(stored)
+    except (TypeError, ValueError):
+        table = None
+    if not isinstance(table, dict):
+        return f"{label} has an unreadable checksum"
+    actual = digests(values)
+    for key in sorted(set(table) | set(actual)):
+        if key not in actual:
+            return f"{label} has no {member(label, key)[len(label) + 1:]}" \
+                if not key.startswith("/") else f"{member(label, key)} is missing"
+        if key not in table:
+            return f"{member(label, key)} has no checksum"
+        if table[key] != actual[key]:
+            return f"checksum mismatch in {member(label, key)}"
+    return None
+
+
+# ----------------------------------------------------------------- typed access
+_KINDS = {"int": ("iu", "an integer"), "real": ("iuf", "a real number"),
+          "bool": ("b", "a boolean"), "float array": ("f", "float64 data"),
+          "int array": ("iu", "integer data")}
+
+
+def typed(label: str, values: dict, key: str, kind: str, shape=None):
+    """``values[key]`` checked to be of ``kind`` (and ``shape``); returns the value, or
+    raises ValueError with the one-line reason (the caller adds the file name)."""
+    where = member(label, key)
+    if key not in values:
+        raise ValueError(f"{label} has no {where[len(label) + 1:]}")
+    v = values[key]
+    if kind == "str":
+        if not isinstance(v, (str, bytes)):
+            raise ValueError(f"{where}: expected a string, got {_what(v)}")
+        try:
+            return v.decode("utf-8") if isinstance(v, bytes) else v
+        except UnicodeDecodeError:
+            raise ValueError(f"{where}: not UTF-8 text") from None
+    arr = np.asarray(v) if not isinstance(v, (str, bytes)) else None
+    kinds, what = _KINDS[kind]
+    if arr is None or arr.dtype.kind not in kinds or (arr.ndim != 0) != kind.endswith("array"):
+        raise ValueError(f"{where}: expected {what}, got {_what(v)}")
+    if shape is not None and (arr.ndim != len(shape) or any(
+            n is not None and n != m for n, m in zip(shape, arr.shape))):
+        want = "(" + ", ".join("k" if n is None else str(n) for n in shape) \
+            + ("," if len(shape) == 1 else "") + ")"
+        raise ValueError(f"{where}: shape {arr.shape}, expected {want}")
+    if kind == "real" and not np.isfinite(arr):
+        raise ValueError(f"{where}: expected a finite number, got {v!r}")
+    return v
+
+
+def _what(v) -> str:
+    if isinstance(v, (str, bytes)):
+        return f"the string {v[:40]!r}"
+    arr = np.asarray(v)
+    return f"{arr.dtype} data of shape {arr.shape}" if arr.ndim else f"{arr.dtype} {arr!r}"
+
+
+def unexpected(label: str, values: dict, known) -> None:
+    """Raise ValueError naming the first member of ``values`` not in ``known``."""
+    extra = sorted(k for k in values if k not in known)
+    if extra:
+        raise ValueError(f"{label}: unexpected member {extra[0].lstrip('@')!r}")
