@@ -201,7 +201,8 @@ def test_the_blas_configuration_is_recorded(made):
         blas = json.loads(env["blas"])
     expected = [{k: lib[k] for k in ("internal_api", "version", "num_threads")}
                 for lib in threadpool_info() if lib["user_api"] == "blas"]
-    assert blas == expected and blas, blas
+    key = lambda lib: (lib["internal_api"], lib["version"])  # noqa: E731
+    assert blas == sorted(expected, key=key) and blas, blas
 
 
 def _partial(out: Path, keep: int) -> None:

@@ -29,5 +29,7 @@ def blas_configuration() -> list[dict]:
     """The BLAS libraries loaded in this process: internal_api (openblas, mkl, ...),
     version and num_threads each.  Dense factorisations are bit-identical only for the
     same configuration (a 1536-element LU differs at 1e-14 between one and two threads)."""
-    return [{k: lib.get(k) for k in ("internal_api", "version", "num_threads")}
+    libs = [{k: lib.get(k) for k in ("internal_api", "version", "num_threads")}
             for lib in _controller().info() if lib.get("user_api") == "blas"]
+    # Sorted: the load order of numpy's and scipy's copies differs between processes.
+    return sorted(libs, key=lambda lib: (str(lib["internal_api"]), str(lib["version"])))
