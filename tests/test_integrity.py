@@ -242,3 +242,36 @@ def test_resume_warns_when_the_blas_configuration_differs(made, tmp_path):
     assert "num_threads" in lines[0] and "numpy 1.0.0 -> " in lines[0], err
     back = bc.read_result(out / "results.h5")
     assert back.converged and back.steps == [1, 2, 3, 4]
+
+
+def test_a_random_bit_flip_anywhere_is_refused_or_harmless(made, tmp_path):
+    """200 single-bit flips over the whole file (data and HDF5's own structures): each
+    read either raises ResultsFileError or returns the very same Result (the flip hit
+    unused bytes or the wall-clock solve_time_s); never another exception.  Each read
+    runs in a forked child so that a crash inside the HDF5 library would be reported
+    here rather than end the test run."""
+    import os
+
+    h5 = made[0] / "results.h5"
+    ref, data = bc.read_result(h5), h5.read_bytes()
+    rng = np.random.default_rng(3)
+    outcomes = []
+    for off in rng.integers(0, len(data), 200):
+        b = bytearray(data)
+        b[off] ^= 1 << int(rng.integers(8))
+        (tmp_path / "f.h5").write_bytes(bytes(b))
+        pid = os.fork()
+        if pid == 0:  # pragma: no cover (child)
+            code = 9
+            try:
+                back = bc.read_result(tmp_path / "f.h5")
+                code = 0 if result_differences(ref, back) == [] else 1
+            except ResultsFileError:
+                code = 2
+            finally:
+                os._exit(code)
+        _, status = os.waitpid(pid, 0)
+        outcomes.append((int(off), os.waitstatus_to_exitcode(status)))
+    bad = [o for o in outcomes if o[1] not in (0, 2)]
+    assert not bad, f"(offset, exit code) of wrong outcomes: {bad}"
+    assert sum(code == 2 for _, code in outcomes) > 50  # most flips are caught, not lost
