@@ -28,7 +28,7 @@ def single_blas_thread():
 def blas_configuration() -> list[dict]:
     """The BLAS libraries loaded in this process: internal_api (openblas, mkl, ...),
     version and num_threads each.  Dense factorisations are bit-identical only for the
-    same configuration (a 1536-element LU differs at 1e-14 between one and two threads)."""
+    same configuration (at nx = 1536, one and two threads differ at 1e-14)."""
     libs = [{k: lib.get(k) for k in ("internal_api", "version", "num_threads")}
             for lib in _controller().info() if lib.get("user_api") == "blas"]
     # Sorted: the load order of numpy's and scipy's copies differs between processes.

@@ -6,7 +6,11 @@ The schema is documented in ``docs/results-format.md``.  In short:
 * ``/input``: the config TOML verbatim and the Problem as JSON;
 * ``/steps/000001``, ``/steps/000002``, ...: one group per converged nominal step with u,
   w, the contact fields, the element stresses and the Newton statistics of that step;
-* ``/run``: how the run ended (written once, when it ends).
+* ``/run``: how the run ended (written once, when it ends);
+* ``/environment``: numpy, scipy and BLAS of the process that wrote the steps.
+
+Every group but ``/environment`` carries a SHA-256 digest of its members (``h5check``),
+verified by :func:`read_result`.
 
 Crash safety: every change to results.h5 is made on a copy that is then renamed into
 place (``os.replace``), so results.h5 is at every instant a complete, closed HDF5 file
