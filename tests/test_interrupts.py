@@ -158,3 +158,23 @@ def test_plot_replaces_a_symlink_instead_of_writing_through_it(tmp_path):
         p = out / name
         assert not p.is_symlink() and p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert not _temporaries(out)
+
+
+def test_sigterm_during_a_sweep_exits_143_and_names_resume(tmp_path, monkeypatch):
+    import barcontact.sweep as sw
+    from barcontact.cli import Interrupted
+
+    real, solved = sw.solve_runs, []
+
+    def terminated(problems, on_result=None):
+        if solved:
+            raise Interrupted(signal.SIGTERM)  # as the SIGTERM handler raises it
+        solved.extend(problems)
+        return real(problems, on_result=on_result)
+
+    monkeypatch.setattr(sw, "solve_runs", terminated)
+    out = tmp_path / "s"
+    rc, _, err = run_cli("sweep", write(tmp_path / "c.toml", TINY), "-o", out, "--workers",
+                         "1", "--chunk-size", "1", "-q", "--set", "contact.stiffness=10,20,30")
+    assert rc == 143 and len(err.splitlines()) == 1 and "--resume" in err, err
+    assert not _temporaries(out)

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 import signal
 import sys
 import threading
@@ -79,12 +80,27 @@ def build_parser() -> argparse.ArgumentParser:
 _COMMAND_MODULES = ("paper", "plotcmd", "sweep", "study")
 
 
+def check_output_name(path: Path) -> None:
+    """Refuse an OUTDIR name the system cannot use at all (too long, a file as a parent
+    directory) before anything is solved: Path.exists would raise it as a traceback."""
+    from .config import shorten_path
+
+    try:
+        os.stat(path)
+    except FileNotFoundError:
+        pass
+    except OSError as exc:
+        raise UsageError(f"output: cannot use {shorten_path(path)} ({exc.strerror})") from None
+
+
 def check_outdir(path: Path, overwrite: bool, resumable: bool = False,
                  config: Path | None = None) -> str:
     """Refuse an OUTDIR that must not be used or replaced, without touching anything
     (rules: :mod:`barcontact.outdir`); returns "create", "use" or "replace".
     resumable: the command has --resume, so the message offers it."""
     from .outdir import OutdirError, check
+
+    check_output_name(path)
 
     try:
         return check(path, overwrite, resumable, config)
@@ -153,12 +169,14 @@ def cmd_run(args) -> int:
     from .mesh import Grid
     from .obstacles import gap
     from .results import Result, write_contact_csv, write_summary
-    from .stepping import Discretization, run, state_from_result
+    from .stepping import Discretization, check_memory, run, state_from_result
 
     log = logging.getLogger("barcontact.run")
     text = read_config_text(args.config)
     problem = parse_config_text(text, str(args.config))
+    check_memory(problem)  # before OUTDIR is touched
     out: Path = args.output
+    check_output_name(out)
     disc = None
     start = None
     if args.resume:
@@ -178,7 +196,8 @@ def cmd_run(args) -> int:
         log.info("resuming %s after step %d of %d", out, done, problem.time.steps)
         # Keep the config text of the run being continued (the problem is the same).
         original = read_stored_config(out / H5_NAME)
-        writer = ResultsWriter.from_result(out, acc, text if original is None else original)
+        writer = ResultsWriter.from_result(out, acc, text if original is None else original,
+                                           environment=_stored_environment(out / H5_NAME))
     else:
         prepare_outdir(out, args.overwrite, resumable=True, config=args.config)
         grid = Grid(problem.geometry, problem.mesh)
@@ -191,8 +210,11 @@ def cmd_run(args) -> int:
     show_bar = not args.quiet and sys.stderr.isatty()
     bar = Progress(problem.time.steps, sys.stderr, lines=args.verbose > 0) if show_bar else None
     mark = [time.perf_counter()]
+    floors = []  # (residual, floor) of the steps the rounding floor decided
 
     def on_step(rec):
+        if rec.newton.rounding_limited:
+            floors.append((rec.newton.residuals[-1], rec.newton.floor))
         # The step's own solve time ends here; the checkpoint write is I/O, kept out of it.
         t_end = time.perf_counter()
         acc.append(rec, rec.bisections or [])
@@ -248,12 +270,27 @@ def cmd_run(args) -> int:
             print(f"Newton iterations {s['newton_iterations']}  worst relative residual "
                   f"{s['max_relative_residual']:.2e}  worst Coulomb residual {kkt['worst']:.2e}  "
                   f"bisections {len(s['bisections'])}  solve {s['solve_time_s']:.3f} s")
+            _print_floor_steps(s["rounding_limited_steps"], floors, problem.solver.tolerance)
         csv_note = "contact.csv, " if acc.steps else ""
         print(f"wrote {out}/summary.json, {csv_note}{H5_NAME}, results.xdmf")
     if not acc.converged:
         print(f"barcontact: not converged: {acc.message}", file=sys.stderr)
         return EXIT_NO_CONVERGENCE
     return EXIT_OK
+
+
+def _print_floor_steps(steps, floors, tolerance) -> None:
+    """Say which steps stopped at the rounding floor above the tolerance, and where."""
+    if not steps:
+        return
+    shown = ", ".join(map(str, steps[:10])) + (f" and {len(steps) - 10} more"
+                                                if len(steps) > 10 else "")
+    where = ""
+    if floors:
+        where = (f": worst residual {max(r for r, _ in floors):.2e} relative at a rounding "
+                 f"floor up to {max(f for _, f in floors):.2e}")
+    print(f"rounding floor above the tolerance {tolerance:g} decided step(s) {shown}{where} "
+          f"(double precision cannot resolve the residual further)")
 
 
 def _stored_run(out: Path, problem, read_result, ResultsFileError):
@@ -263,8 +300,12 @@ def _stored_run(out: Path, problem, read_result, ResultsFileError):
     h5 = out / H5_NAME
     if not h5.is_file():
         raise UsageError(f"resume: {h5} not found; nothing to resume (run without --resume)")
+    from .h5io import ResultsDamagedError
+
     try:
         stored = read_result(h5)
+    except ResultsDamagedError as exc:  # its message is complete: "results: ... damaged"
+        raise UsageError(str(exc)) from None
     except (ResultsFileError, OSError, KeyError) as exc:
         raise UsageError(f"resume: cannot read {h5}: {exc}") from None
     old, new = problem_to_dict(stored.problem), problem_to_dict(problem)
@@ -289,6 +330,22 @@ def _stored_run(out: Path, problem, read_result, ResultsFileError):
         logging.getLogger("barcontact.run").warning(
             "resume: %s was written by barcontact %s, this is %s; the continued steps may "
             "differ from an uninterrupted run", h5, written_by, __version__)
+    return stored
+
+
+def _stored_environment(h5: Path) -> dict | None:
+    """The BLAS/numpy record of the run being continued (kept in the continued file:
+    its first steps came from there), with a warning if this process differs."""
+    from .h5io import current_environment, environment_differences, read_environment
+
+    stored = read_environment(h5)
+    if stored is not None:
+        changed = environment_differences(stored, current_environment())
+        if changed:
+            logging.getLogger("barcontact.run").warning(
+                "resume: the BLAS/numpy configuration differs from the one that wrote %s "
+                "(%s); the continued steps may differ from an uninterrupted run in the "
+                "last bits", h5, ", ".join(changed))
     return stored
 
 

@@ -295,7 +295,9 @@ def open_existing(path: Path, command: str) -> Lock:
     marker = read_marker(path)
     if marker is None:
         raise OutdirError(f"resume: {path} is not a barcontact output (no {MARKER}); "
-                          f"cannot --resume it")
+                          f"cannot --resume it (if an older barcontact {command} wrote it, "
+                          f"add the marker: echo '{{\"command\": \"{command}\"}}' > "
+                          f"{path / MARKER})")
     if marker["command"] != command:
         raise OutdirError(f"resume: {path} holds the output of 'barcontact "
                           f"{marker['command']}', not of '{command}'; cannot --resume it")

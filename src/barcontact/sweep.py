@@ -33,6 +33,7 @@ import logging
 import math
 import os
 import shutil
+import signal
 import sys
 import time
 import tomllib
@@ -44,7 +45,7 @@ from typing import Any, Iterable
 
 import numpy as np
 
-from .config import SCHEMA, ConfigError, parse_config, read_toml
+from .config import SCHEMA, ConfigError, _name, _show, parse_config, read_toml
 from .problem import Problem
 from .results import atomic_write_text, save_figure
 
@@ -59,6 +60,10 @@ DASK_HINT = ("dask.distributed is not installed; pip install barcontact[dask] "
 DEFAULT_CHUNK = 8
 #: Every dotted key a sweep may set.
 CONFIG_KEYS = tuple(f"{sec}.{key}" for sec, fields in SCHEMA.items() for key in fields)
+#: The most runs one sweep may have.  Each run is validated (about 20 µs) and listed in
+#: sweep.json before any is solved, and solving even the smallest run takes milliseconds:
+#: a larger product is almost always a mistyped --set list.
+MAX_RUNS = 100_000
 #: sweep.csv columns after ``run_id`` and the swept keys.
 METRIC_COLUMNS = ("max_penetration", "tip_deflection", "n_stick", "n_slip", "n_separated",
                   "total_contact_force", "newton_iterations", "converged", "solve_time_s",
@@ -107,7 +112,7 @@ def parse_value(token: str) -> Any:
     ``1.`` as a float."""
     try:
         value = tomllib.loads(f"v = {token}")["v"]
-    except tomllib.TOMLDecodeError:
+    except (tomllib.TOMLDecodeError, RecursionError):  # deep [[[...]]]: left to the schema
         value = None
     else:
         if isinstance(value, (bool, int, float, str, list)):
@@ -126,7 +131,7 @@ def check_key(key: str, where: str = "--set") -> tuple[str, str]:
     near = difflib.get_close_matches(key, CONFIG_KEYS, n=1, cutoff=0.5)
     hint = (f"; did you mean {near[0]!r}?" if near
             else f"; keys are SECTION.KEY with SECTION one of {', '.join(SCHEMA)}")
-    raise ConfigError(f"{key}: unknown config key (in {where}){hint}")
+    raise ConfigError(f"{_name(key)}: unknown config key (in {where}){hint}")
 
 
 def parse_set(arg: str) -> tuple[str, list]:
@@ -134,11 +139,11 @@ def parse_set(arg: str) -> tuple[str, list]:
     key, eq, rest = arg.partition("=")
     key = key.strip()
     if not eq or not key:
-        raise ConfigError(f"--set: expected KEY=v1,v2,..., got {arg!r}")
+        raise ConfigError(f"--set: expected KEY=v1,v2,..., got {_show(arg)}")
     check_key(key)
     tokens = split_values(rest)
     if any(t == "" for t in tokens):
-        raise ConfigError(f"{key}: empty value in --set {arg!r}; expected KEY=v1,v2,...")
+        raise ConfigError(f"{key}: empty value in --set {_show(arg)}; expected KEY=v1,v2,...")
     return key, [parse_value(t) for t in tokens]
 
 
@@ -159,17 +164,17 @@ def sweep_table(data: dict) -> tuple[dict[str, list], bool]:
     """
     raw = data.pop("sweep", {})
     if not isinstance(raw, dict):
-        raise ConfigError(f"sweep: expected a table [sweep], got {raw!r}")
+        raise ConfigError(f"sweep: expected a table [sweep], got {_show(raw)}")
     raw = dict(raw)
     zip_ = raw.pop("zip", False)
     if not isinstance(zip_, bool):
-        raise ConfigError(f"sweep.zip: expected true or false, got {zip_!r}")
+        raise ConfigError(f"sweep.zip: expected true or false, got {_show(zip_)}")
     lists: dict[str, list] = {}
     for key, values in _flatten(raw):
         check_key(key, "[sweep]")
         if not isinstance(values, list) or not values:
             raise ConfigError(f"sweep.{key}: expected a non-empty list of values, "
-                              f"got {values!r}")
+                              f"got {_show(values)}")
         lists[key] = list(values)
     return lists, zip_
 
@@ -203,6 +208,27 @@ def merged_config(base: dict, values: dict) -> dict:
     return data
 
 
+def check_swept_values(lists: dict[str, list]) -> None:
+    """Each swept value checked on its own against the schema (raises ConfigError), so
+    that a bad value is found in time proportional to the lengths of the lists, not to
+    the number of combinations; the checks across keys follow run by run."""
+    for key, values in lists.items():
+        sec, name = key.split(".", 1)
+        field = SCHEMA[sec][name][0]
+        for value in values:
+            field.check(key, value)
+
+
+def check_size(lists: dict[str, list], zip_: bool) -> None:
+    """Refuse a sweep of more than MAX_RUNS runs before any of them is built."""
+    lengths = [len(v) for v in lists.values()]
+    n = max(lengths) if zip_ else math.prod(lengths)
+    if n > MAX_RUNS:
+        shape = " x ".join(map(str, lengths))
+        raise ConfigError(f"--set: {n} runs ({shape}) exceed the limit of {MAX_RUNS} runs "
+                          f"per sweep; sweep fewer values, or split the sweep")
+
+
 def build_runs(base: dict, lists: dict[str, list], zip_: bool = False) -> list[SweepRun]:
     """Expand and validate: each run's Problem through parse_config (raises ConfigError)."""
     combos = expand(lists, zip_)
@@ -230,6 +256,8 @@ def plan(config: Path, sets: list[str], zip_flag: bool) -> tuple[dict, list[str]
     if not lists:
         raise ConfigError("sweep: nothing to sweep; give --set KEY=v1,v2,... or a [sweep] "
                           "table in the config")
+    check_swept_values(lists)
+    check_size(lists, zip_)
     return base, list(lists), zip_, build_runs(base, lists, zip_)
 
 
@@ -248,34 +276,60 @@ def problem_diff(base: Problem, other: Problem) -> dict:
     return out
 
 
-def solve_runs(problems: list[Problem]) -> list:
+def solve_runs(problems: list[Problem], on_result=None) -> list:
     """Solve problems that share geometry, material and mesh; one Result or exception per
     problem, in order.
 
     The one place that chooses the solver: :func:`barcontact.solve_many` (one set-up for
-    all).  If it raises, the problems are solved one by one so that a single bad run
-    cannot take its chunk down.
+    all).  If it raises, the remaining problems are solved one by one so that a single
+    bad run cannot take its chunk down.  on_result: optional callable receiving (index,
+    Result or exception) as soon as each problem is done.
     """
     import barcontact
+
+    out: list = []
+
+    def done(i, res):
+        out.append(res)
+        if on_result is not None:
+            on_result(i, res)
 
     if len(problems) > 1:
         base = problems[0]
         try:
-            return barcontact.solve_many(base, [problem_diff(base, p) for p in problems])
+            barcontact.solve_many(base, [problem_diff(base, p) for p in problems],
+                                  on_result=done)
+            return out
         except Exception as exc:  # noqa: BLE001 - fall back to isolate the failing run
             log.warning("solve_many failed (%s); solving one by one", exc)
-    out = []
-    for p in problems:
+    for i in range(len(out), len(problems)):
         try:
-            out.append(barcontact.solve(p))
+            res = barcontact.solve(problems[i])
         except Exception as exc:  # noqa: BLE001 - recorded as a failed run
             exc.__sweep_traceback__ = traceback.format_exc()
-            out.append(exc)
+            res = exc
+        done(i, res)
     return out
 
 
+def _run_item(rid: str, res, text: str, outdir: str | None) -> dict:
+    """The outcome dict of one solved run (see :func:`solve_chunk`); writes its files
+    into outdir/runs/<rid>/ when outdir is given."""
+    if isinstance(res, BaseException):
+        return {"run_id": rid, "error": f"{type(res).__name__}: {res}",
+                "traceback": getattr(res, "__sweep_traceback__", None)}
+    if outdir is None:
+        return {"run_id": rid, "result": res}
+    try:
+        write_run_files(res, Path(outdir) / "runs" / rid, text)
+        return {"run_id": rid, "row": metrics_from_result(res)}
+    except Exception as exc:  # noqa: BLE001 - e.g. OUTDIR not reachable here
+        return {"run_id": rid, "error": f"cannot write runs/{rid}: {type(exc).__name__}: {exc}",
+                "traceback": traceback.format_exc()}
+
+
 def solve_chunk(items: list[tuple[str, Problem, str]], quiet: bool = True,
-                outdir: str | None = None) -> list[dict]:
+                outdir: str | None = None, on_run=None) -> list[dict]:
     """The task run on a worker: solve [(run_id, Problem, config text)] and return one
     dict per run: ``run_id``, ``result`` (the Result, when the caller writes the files),
     ``row`` (the sweep.csv metrics, when the files were written here), ``error`` and
@@ -283,37 +337,37 @@ def solve_chunk(items: list[tuple[str, Problem, str]], quiet: bool = True,
 
     outdir: when given (the worker can reach the sweep's OUTDIR: same machine or a shared
     file system), each run's files are written here, into OUTDIR/runs/<id>/, as soon as
-    its chunk is solved, and only the small rows travel back.
+    that run is solved, and only the small rows travel back; an interrupted chunk keeps
+    the runs it finished.
+    on_run: optional callable receiving each run's dict as soon as it is ready.
     quiet: silence the package's own log records (a failed step logs an ERROR) while the
     chunk runs; the sweep reports failures in sweep.csv instead.
     """
     pkg_log = logging.getLogger("barcontact")
     old_level = pkg_log.level
+    out: list[dict] = []
+
+    def done(i, res):
+        rid, _, text = items[i]
+        out.append(_run_item(rid, res, text, outdir))
+        if on_run is not None:
+            on_run(out[-1])
+
     if quiet:
         pkg_log.setLevel(logging.CRITICAL)
     try:
-        results = solve_runs([p for _, p, _ in items])
+        results = solve_runs([p for _, p, _ in items], on_result=done)
+        for i in range(len(out), len(results)):  # a solve_runs that did not report
+            done(i, results[i])
     except Exception as exc:  # noqa: BLE001
         tb = traceback.format_exc()
-        return [{"run_id": rid, "error": f"{type(exc).__name__}: {exc}", "traceback": tb}
-                for rid, _, _ in items]
+        for rid, _, _ in items[len(out):]:
+            out.append({"run_id": rid, "error": f"{type(exc).__name__}: {exc}",
+                        "traceback": tb})
+            if on_run is not None:
+                on_run(out[-1])
     finally:
         pkg_log.setLevel(old_level)
-    out = []
-    for (rid, _, text), res in zip(items, results):
-        if isinstance(res, BaseException):
-            out.append({"run_id": rid, "error": f"{type(res).__name__}: {res}",
-                        "traceback": getattr(res, "__sweep_traceback__", None)})
-        elif outdir is None:
-            out.append({"run_id": rid, "result": res})
-        else:
-            try:
-                write_run_files(res, Path(outdir) / "runs" / rid, text)
-                out.append({"run_id": rid, "row": metrics_from_result(res)})
-            except Exception as exc:  # noqa: BLE001 - e.g. OUTDIR not reachable here
-                out.append({"run_id": rid, "error": f"cannot write runs/{rid}: "
-                                                    f"{type(exc).__name__}: {exc}",
-                            "traceback": traceback.format_exc()})
     return out
 
 
@@ -573,7 +627,10 @@ class SerialEngine:
 
     def run(self, chunks, items, outdir, on_done) -> None:
         for chunk in chunks:
-            on_done(chunk, solve_chunk(items(chunk), self.quiet, outdir), None)
+            by_id = {r.run_id: r for r in chunk}
+            # each run is recorded as soon as it is solved, not when its chunk is
+            solve_chunk(items(chunk), self.quiet, outdir,
+                        on_run=lambda item: on_done([by_id[item["run_id"]]], [item], None))
 
     def close(self) -> None:
         pass
@@ -716,7 +773,7 @@ def _same_sweep(old: dict, new: dict) -> bool:
 
 
 def cmd_sweep(args) -> int:
-    from .cli import UsageError, prepare_outdir, resume_outdir
+    from .cli import UsageError, check_output_name, prepare_outdir, resume_outdir
 
     t_start = time.perf_counter()
     base, keys, zip_, runs = plan(args.config, args.sets, args.zip)
@@ -727,6 +784,7 @@ def cmd_sweep(args) -> int:
     if not serial:
         import_distributed()  # the hint before anything is written
     out: Path = args.output
+    check_output_name(out)
     manifest = _manifest(args.config, base, keys, zip_, runs)
     resuming = args.resume and out.exists()
     if resuming:
@@ -798,14 +856,19 @@ def cmd_sweep(args) -> int:
             table.write()
             progress.advance(len(chunk), n_fail)
 
+        interrupted = None
         try:
             if todo:
                 engine.run(make_chunks(todo, engine.n_workers, args.chunk_size), items,
                            str(out.resolve()) if engine.writes_files else None, on_done)
+        except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM/SIGHUP (cli.Interrupted)
+            interrupted = exc
         finally:
             progress.close()
     finally:
         engine.close()
+    if interrupted is not None:
+        return _interrupted(table, todo, out, getattr(interrupted, "signum", signal.SIGINT))
     plot_sweep(table, out / "sweep.png")
     failed = [rid for rid, row in table.rows.items() if row["status"] != "ok"]
     if not args.quiet:
@@ -819,6 +882,23 @@ def cmd_sweep(args) -> int:
               file=sys.stderr)
         return EXIT_NO_CONVERGENCE
     return EXIT_OK
+
+
+def _interrupted(table: SweepTable, todo: list[SweepRun], out: Path,
+                 signum: int = signal.SIGINT) -> int:
+    """After Ctrl-C (or SIGTERM, SIGHUP): sweep.csv with every run whose files are
+    complete (a worker, or the interrupt itself, may have got between a run's
+    summary.json and its row), one line that names --resume, exit code 128 + signum."""
+    for run in todo:
+        if run.run_id not in table.rows:
+            row = read_run_dir(out / "runs" / run.run_id, run.problem)
+            if row is not None:
+                table.set(run, row, write=False)
+    table.write()
+    print(f"barcontact: sweep interrupted: {len(table.rows)}/{len(table.runs)} runs finished "
+          f"are kept in {out}/sweep.csv; repeat the command with --resume to run the rest",
+          file=sys.stderr)
+    return 128 + signum
 
 
 def _write_error(run_dir: Path, message: str, tb: str | None) -> None:
