@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import json
 import os
+import stat
 from pathlib import Path
 
 import pytest
@@ -79,6 +80,18 @@ def test_marked_directory_with_a_foreign_file_is_not_replaced(tmp_path, command)
     _survive(files)
 
 
+def scratch_device(tmp_path: Path) -> Path:
+    """A character device to aim at: a private copy of /dev/null's node where we may
+    create one (root, as in CI), so that a regression deletes the copy and never the
+    machine's /dev/null; else /dev/null itself, which a non-root user cannot delete."""
+    node = tmp_path / "null-device"
+    try:
+        os.mknod(node, stat.S_IFCHR | 0o666, os.stat("/dev/null").st_rdev)
+    except (PermissionError, OSError):
+        return Path("/dev/null")
+    return node
+
+
 @pytest.mark.parametrize("command", COMMANDS)
 def test_non_directories_are_refused(tmp_path, command):
     f = tmp_path / "config.toml"
@@ -89,13 +102,14 @@ def test_non_directories_are_refused(tmp_path, command):
     link = tmp_path / "link"
     link.symlink_to(ours, target_is_directory=True)
     before = sorted(p.name for p in ours.iterdir())
+    device = scratch_device(tmp_path)
     for path, kind in ((f, "regular file"), (fifo, "FIFO"), (link, "symbolic link"),
-                       (Path("/dev/null"), "device")):
+                       (device, "device")):
         for overwrite in (False, True):
             with pytest.raises(UsageError, match=kind):
                 prepare_outdir(path, overwrite, command=command)
     assert f.read_text() == "x = 1" and fifo.exists() and link.is_symlink()
-    assert Path("/dev/null").exists() and sorted(p.name for p in ours.iterdir()) == before
+    assert device.is_char_device() and sorted(p.name for p in ours.iterdir()) == before
 
 
 def test_protected_directories_are_refused_even_when_marked(tmp_path, monkeypatch):
@@ -173,10 +187,11 @@ def test_cli_run_onto_fifo_symlink_device(tmp_path, kind):
         target = tmp_path / "link"
         target.symlink_to(ours)
     else:
-        target = Path("/dev/null")
+        target = scratch_device(tmp_path)
     rc, _, err = run_cli("run", cfg, "-o", target, "--overwrite")
     _refused(rc, err, str(target), "not a directory")
-    assert os.path.lexists(target) and sorted(p.name for p in ours.iterdir()) == before
+    assert os.path.lexists(target) and (kind != "devnull" or target.is_char_device())
+    assert sorted(p.name for p in ours.iterdir()) == before
 
 
 @pytest.mark.parametrize("command", [
