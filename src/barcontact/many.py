@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
-from typing import Iterable, Mapping, Sequence
+from typing import Callable, Iterable, Mapping, Sequence
 
 from .problem import Problem
 from .results import Result
 
 
-def solve_many(problem: Problem, overrides: Iterable[Mapping[str, object]]) -> list[Result]:
+def solve_many(problem: Problem, overrides: Iterable[Mapping[str, object]],
+               on_result: Callable[[int, Result], None] | None = None) -> list[Result]:
     """Solve ``problem`` once per override and return the Results in the same order.
 
     Runs that share geometry, material and mesh share the whole fast-path set-up: the
@@ -21,6 +22,8 @@ def solve_many(problem: Problem, overrides: Iterable[Mapping[str, object]]) -> l
     solves ``problem`` itself.  Each Result equals ``barcontact.solve`` of the
     overridden problem; its ``solve_time_s`` counts that run only (the shared set-up is
     counted in the first run that needs it).
+    on_result: optional callable receiving (index, Result) as soon as each run is solved,
+    so that a caller can keep its output if a later run is interrupted.
 
     >>> import barcontact as bc
     >>> p = bc.Problem(mesh=bc.Mesh(16, 2))
@@ -29,7 +32,7 @@ def solve_many(problem: Problem, overrides: Iterable[Mapping[str, object]]) -> l
     [True, True]
     """
     probs = [problem.with_values(**dict(ov)) if ov else problem for ov in overrides]
-    return solve_each(probs)
+    return solve_each(probs, on_result=on_result)
 
 
 def _run(prob: Problem, disc) -> Result:
@@ -38,7 +41,8 @@ def _run(prob: Problem, disc) -> Result:
     return run(prob, discretization=disc)
 
 
-def solve_each(problems: Sequence[Problem]) -> list[Result]:
+def solve_each(problems: Sequence[Problem],
+               on_result: Callable[[int, Result], None] | None = None) -> list[Result]:
     """Solve each problem and return the Results in the same order.
 
     Problems that share geometry, material and mesh share the fast path's set-up (see
@@ -51,6 +55,9 @@ def solve_each(problems: Sequence[Problem]) -> list[Result]:
     ----------
     problems : sequence of Problem
         Any problems; they need not differ only in a few values.
+    on_result : callable, optional
+        Receives (index, Result) as soon as each run is solved, so that a caller can keep
+        its output if a later run is interrupted.
 
     Returns
     -------
@@ -70,4 +77,6 @@ def solve_each(problems: Sequence[Problem]) -> list[Result]:
                 shared[key] = FastShared.build(disc)
             disc.fast_shared = shared[key]
         results.append(_run(prob, disc))
+        if on_result is not None:
+            on_result(len(results) - 1, results[-1])
     return results

@@ -1,18 +1,25 @@
 """Command line: ``barcontact run CONFIG.toml -o OUTDIR``, and the other subcommands.
 
-Exit codes: 0 success, 2 bad input (one line on stderr, nothing written), 3 a step did
-not converge (the completed steps are written and the summary says why).
+Exit codes: 0 success, 2 bad input (one line on stderr, nothing written; an OUTDIR that
+is not barcontact's to replace or is in use by another process counts as bad input), 3 a
+step did not converge (the completed steps are written and the summary says why), 4 an
+output could not be written (disk full, quota, I/O error: one line on stderr, no
+temporary file left, the completed steps kept), 128 + N on signal N (130 Ctrl-C, 143
+SIGTERM, 129 SIGHUP: one line naming --resume where the command has it, the completed
+steps kept, temporaries removed).
 """
 
 from __future__ import annotations
 
 import argparse
 import logging
-import shutil
+import os
+import signal
 import sys
+import threading
 from pathlib import Path
 
-EXIT_OK, EXIT_INPUT, EXIT_NO_CONVERGENCE = 0, 2, 3
+EXIT_OK, EXIT_INPUT, EXIT_NO_CONVERGENCE, EXIT_WRITE = 0, 2, 3, 4
 
 
 class UsageError(Exception):
@@ -50,8 +57,10 @@ def build_parser() -> argparse.ArgumentParser:
             "(the completed steps stay in results.h5)."))
     run.add_argument("config", type=Path, help="TOML config file")
     run.add_argument("-o", "--output", type=Path, required=True, metavar="OUTDIR",
-                     help="output directory (must not exist unless --overwrite)")
-    run.add_argument("--overwrite", action="store_true", help="replace an existing OUTDIR")
+                     help="output directory (new or empty, or --overwrite)")
+    run.add_argument("--overwrite", action="store_true",
+                     help="replace an existing OUTDIR that barcontact wrote "
+                          "and that holds nothing else")
     run.add_argument("--resume", action="store_true",
                      help="continue the run in OUTDIR from its last completed step (the "
                           "config must be the one that run used)")
@@ -72,27 +81,60 @@ _COMMAND_MODULES = ("barcontact.cli.paper", "barcontact.cli.plot", "barcontact.a
                     "barcontact.apps.studies")
 
 
-def check_outdir(path: Path, overwrite: bool, resumable: bool = False) -> None:
-    """Refuse an existing OUTDIR unless overwrite, without touching anything.
-    resumable: the command has --resume, so the message offers it."""
-    if path.exists() and not overwrite:
-        hint = " (or --resume to continue its run)" if resumable else ""
-        raise UsageError(f"output: {path} exists; use --overwrite to replace it{hint}")
+def check_output_name(path: Path) -> None:
+    """Refuse an OUTDIR name the system cannot use at all (too long, a file as a parent
+    directory) before anything is solved: Path.exists would raise it as a traceback."""
+    from ..config import shorten_path
 
-
-def prepare_outdir(path: Path, overwrite: bool, resumable: bool = False) -> None:
-    """Refuse an existing OUTDIR unless overwrite, then (re)create it empty; called only
-    after input validation."""
-    check_outdir(path, overwrite, resumable)
     try:
-        if path.exists():
-            if path.is_dir():
-                shutil.rmtree(path)
-            else:
-                path.unlink()
-        path.mkdir(parents=True)
+        os.stat(path)
+    except FileNotFoundError:
+        pass
     except OSError as exc:
-        raise UsageError(f"output: cannot create {path} ({exc.strerror})") from None
+        raise UsageError(f"output: cannot use {shorten_path(path)} ({exc.strerror})") from None
+
+
+def check_outdir(path: Path, overwrite: bool, resumable: bool = False,
+                 config: Path | None = None) -> str:
+    """Refuse an OUTDIR that must not be used or replaced, without touching anything
+    (rules: :mod:`barcontact.outdir`); returns "create", "use" or "replace".
+    resumable: the command has --resume, so the message offers it."""
+    from ..io.outdir import OutdirError, check
+
+    check_output_name(path)
+
+    try:
+        return check(path, overwrite, resumable, config)
+    except OutdirError as exc:
+        raise UsageError(str(exc)) from None
+
+
+def prepare_outdir(path: Path, overwrite: bool, resumable: bool = False,
+                   command: str = "run", config: Path | None = None):
+    """Make OUTDIR an empty directory marked as ``command``'s output and locked by this
+    process until the command ends; called only after input validation.
+
+    Refuses (UsageError, exit code 2) a symlink, a non-directory, a non-empty directory
+    that is not a barcontact output, one holding files barcontact did not write, ``/``,
+    the home folder, the working directory or an ancestor of it or of ``config``, and an
+    OUTDIR in use by another process.  Returns the :class:`barcontact.outdir.Lock`."""
+    from ..io.outdir import OutdirError, prepare
+
+    try:
+        return prepare(path, command, overwrite, resumable, config)
+    except OutdirError as exc:
+        raise UsageError(str(exc)) from None
+
+
+def resume_outdir(path: Path, command: str):
+    """Lock the OUTDIR of an earlier ``command`` run for --resume (it must hold the
+    barcontact marker) and remove the temporaries a killed run left there."""
+    from ..io.outdir import OutdirError, open_existing
+
+    try:
+        return open_existing(path, command)
+    except OutdirError as exc:
+        raise UsageError(str(exc)) from None
 
 
 class Progress:
@@ -128,17 +170,20 @@ def cmd_run(args) -> int:
     from ..fem.grid import Grid
     from ..contact.obstacles import gap
     from ..results import Result, write_contact_csv, write_summary
-    from ..stepping import Discretization, run, state_from_result
+    from ..stepping import Discretization, check_memory, run, state_from_result
 
     log = logging.getLogger("barcontact.run")
     text = read_config_text(args.config)
     problem = parse_config_text(text, str(args.config))
+    check_memory(problem)  # before OUTDIR is touched
     out: Path = args.output
+    check_output_name(out)
     disc = None
     start = None
     if args.resume:
         if args.overwrite:
             raise UsageError("--resume and --overwrite exclude each other")
+        resume_outdir(out, "run")
         stored = _stored_run(out, problem, read_result, ResultsFileError)
         acc = _restart_point(stored)
         done = len(acc.steps)
@@ -152,9 +197,10 @@ def cmd_run(args) -> int:
         log.info("resuming %s after step %d of %d", out, done, problem.time.steps)
         # Keep the config text of the run being continued (the problem is the same).
         original = read_stored_config(out / H5_NAME)
-        writer = ResultsWriter.from_result(out, acc, text if original is None else original)
+        writer = ResultsWriter.from_result(out, acc, text if original is None else original,
+                                           environment=_stored_environment(out / H5_NAME))
     else:
-        prepare_outdir(out, args.overwrite, resumable=True)
+        prepare_outdir(out, args.overwrite, resumable=True, config=args.config)
         grid = Grid(problem.geometry, problem.mesh)
         g = gap(problem.obstacle, grid.x, problem.geometry.half_thickness)
         acc = Result.empty(problem, grid, g)
@@ -165,8 +211,11 @@ def cmd_run(args) -> int:
     show_bar = not args.quiet and sys.stderr.isatty()
     bar = Progress(problem.time.steps, sys.stderr, lines=args.verbose > 0) if show_bar else None
     mark = [time.perf_counter()]
+    floors = []  # (residual, floor) of the steps the rounding floor decided
 
     def on_step(rec):
+        if rec.newton.rounding_limited:
+            floors.append((rec.newton.residuals[-1], rec.newton.floor))
         # The step's own solve time ends here; the checkpoint write is I/O, kept out of it.
         t_end = time.perf_counter()
         acc.append(rec, rec.bisections or [])
@@ -222,12 +271,27 @@ def cmd_run(args) -> int:
             print(f"Newton iterations {s['newton_iterations']}  worst relative residual "
                   f"{s['max_relative_residual']:.2e}  worst Coulomb residual {kkt['worst']:.2e}  "
                   f"bisections {len(s['bisections'])}  solve {s['solve_time_s']:.3f} s")
+            _print_floor_steps(s["rounding_limited_steps"], floors, problem.solver.tolerance)
         csv_note = "contact.csv, " if acc.steps else ""
         print(f"wrote {out}/summary.json, {csv_note}{H5_NAME}, results.xdmf")
     if not acc.converged:
         print(f"barcontact: not converged: {acc.message}", file=sys.stderr)
         return EXIT_NO_CONVERGENCE
     return EXIT_OK
+
+
+def _print_floor_steps(steps, floors, tolerance) -> None:
+    """Say which steps stopped at the rounding floor above the tolerance, and where."""
+    if not steps:
+        return
+    shown = ", ".join(map(str, steps[:10])) + (f" and {len(steps) - 10} more"
+                                                if len(steps) > 10 else "")
+    where = ""
+    if floors:
+        where = (f": worst residual {max(r for r, _ in floors):.2e} relative at a rounding "
+                 f"floor up to {max(f for _, f in floors):.2e}")
+    print(f"rounding floor above the tolerance {tolerance:g} decided step(s) {shown}{where} "
+          f"(double precision cannot resolve the residual further)")
 
 
 def _stored_run(out: Path, problem, read_result, ResultsFileError):
@@ -237,8 +301,12 @@ def _stored_run(out: Path, problem, read_result, ResultsFileError):
     h5 = out / H5_NAME
     if not h5.is_file():
         raise UsageError(f"resume: {h5} not found; nothing to resume (run without --resume)")
+    from ..io.hdf5 import ResultsDamagedError
+
     try:
         stored = read_result(h5)
+    except ResultsDamagedError as exc:  # its message is complete: "results: ... damaged"
+        raise UsageError(str(exc)) from None
     except (ResultsFileError, OSError, KeyError) as exc:
         raise UsageError(f"resume: cannot read {h5}: {exc}") from None
     old, new = problem_to_dict(stored.problem), problem_to_dict(problem)
@@ -263,6 +331,22 @@ def _stored_run(out: Path, problem, read_result, ResultsFileError):
         logging.getLogger("barcontact.run").warning(
             "resume: %s was written by barcontact %s, this is %s; the continued steps may "
             "differ from an uninterrupted run", h5, written_by, __version__)
+    return stored
+
+
+def _stored_environment(h5: Path) -> dict | None:
+    """The BLAS/numpy record of the run being continued (kept in the continued file:
+    its first steps came from there), with a warning if this process differs."""
+    from ..io.hdf5 import current_environment, environment_differences, read_environment
+
+    stored = read_environment(h5)
+    if stored is not None:
+        changed = environment_differences(stored, current_environment())
+        if changed:
+            logging.getLogger("barcontact.run").warning(
+                "resume: the BLAS/numpy configuration differs from the one that wrote %s "
+                "(%s); the continued steps may differ from an uninterrupted run in the "
+                "last bits", h5, ", ".join(changed))
     return stored
 
 
@@ -302,8 +386,56 @@ class _CliLogging:
         return False
 
 
+class Interrupted(KeyboardInterrupt):
+    """SIGTERM or SIGHUP, turned into the KeyboardInterrupt of Ctrl-C so that every
+    ``finally`` and temporary-file cleanup runs as for Ctrl-C."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+
+
+class _Signals:
+    """SIGTERM and SIGHUP raise :class:`Interrupted` while a command runs; the previous
+    handlers are restored on exit (main() may run in an embedding process)."""
+
+    SIGNALS = (signal.SIGTERM, signal.SIGHUP)
+
+    def __enter__(self):
+        self.saved = {}
+        if threading.current_thread() is threading.main_thread():
+            for sig in self.SIGNALS:
+                self.saved[sig] = signal.signal(sig, self._raise)
+        return self
+
+    @staticmethod
+    def _raise(signum, frame):
+        raise Interrupted(signum)
+
+    def __exit__(self, *exc):
+        for sig, handler in self.saved.items():
+            signal.signal(sig, handler)
+        return False
+
+
+def _interrupt_message(args, exc: KeyboardInterrupt) -> tuple[str, int]:
+    """The one line printed for Ctrl-C / SIGTERM / SIGHUP and the exit code 128 + N."""
+    signum = getattr(exc, "signum", signal.SIGINT)
+    name = signal.Signals(signum).name
+    out = getattr(args, "output", None)
+    if hasattr(args, "resume") and out is not None:
+        what = (f"; the completed steps are kept in {out}; continue with the same "
+                f"command and --resume")
+    elif out is not None:
+        what = f"; {out} is incomplete (run the command again with --overwrite)"
+    else:
+        what = ""
+    return f"barcontact: interrupted by {name}{what}", 128 + signum
+
+
 def main(argv: list[str] | None = None) -> int:
     from ..config import ConfigError
+    from ..io.outdir import release_all
 
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -311,15 +443,28 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help()
         return EXIT_INPUT
     try:
-        with _CliLogging(getattr(args, "verbose", 0)):
-            return args.handler(args)
+        with _Signals(), _CliLogging(getattr(args, "verbose", 0)):
+            try:
+                return args.handler(args)
+            finally:
+                release_all()  # temporaries removed, lock dropped, however it ended
     except (ConfigError, UsageError) as exc:
         # one line, always: a message can quote a multi-line value
         print(f"barcontact: error: {' '.join(str(exc).split())}", file=sys.stderr)
         return EXIT_INPUT
-    except KeyboardInterrupt:
-        print("barcontact: interrupted", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:
+        message, code = _interrupt_message(args, exc)
+        print(message, file=sys.stderr)
+        return code
+    except OSError as exc:
+        # Input files are read (and their errors reported) before anything is written,
+        # so an OSError here is a failed write: disk full, quota, read-only, I/O error.
+        where = exc.filename or getattr(args, "output", None) or "output"
+        kept = "; the completed steps are kept (continue with --resume)" \
+            if hasattr(args, "resume") else ""
+        print(f"barcontact: error: output: could not write {where}: "
+              f"{exc.strerror or exc}{kept}", file=sys.stderr)
+        return EXIT_WRITE
 
 
 if __name__ == "__main__":

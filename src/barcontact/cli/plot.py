@@ -39,7 +39,7 @@ def register(subparsers) -> None:
 
 def cmd_plot(args) -> int:
     from . import EXIT_OK, UsageError
-    from ..io.hdf5 import H5_NAME, ResultsFileError, read_result
+    from ..io.hdf5 import H5_NAME, ResultsDamagedError, ResultsFileError, read_result
 
     if not math.isfinite(args.scale) or args.scale <= 0:
         raise UsageError(f"--scale: expected a finite number > 0, got {args.scale!r}")
@@ -49,6 +49,8 @@ def cmd_plot(args) -> int:
                          f"{args.outdir}' first")
     try:
         result = read_result(h5)
+    except ResultsDamagedError as exc:  # its message is complete: "results: ... damaged"
+        raise UsageError(str(exc)) from None
     except (ResultsFileError, OSError) as exc:
         raise UsageError(f"plot: cannot read {h5}: {exc}") from None
     if not result.steps:
@@ -66,6 +68,7 @@ def cmd_plot(args) -> int:
 
     matplotlib.use("Agg")
     from .. import plotting
+    from ..results import save_figure
 
     written = []
     for name, draw in (
@@ -75,8 +78,10 @@ def cmd_plot(args) -> int:
             ("status-map.png", lambda: plotting.plot_status_map(result))):
         fig = draw()
         path = args.outdir / name
-        fig.savefig(path, dpi=150)
-        _close(fig)
+        try:
+            save_figure(fig, path, dpi=150)  # replaces a symlink there, never follows it
+        finally:
+            _close(fig)
         written.append(path)
         log.info("wrote %s", path)
     if not args.quiet:

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ...results import save_figure
 from .analysis import final, limit_study, signorini_study, table1_rows
 from .cases import (FIG_STIFFNESS, FIT_RANGE, LAWS, LIMIT_STIFFNESS, MU, OBSTACLES,
                     OTHER_LAW, PANEL_FIGS, PANEL_STIFFNESS, PAPER_TABLE1, PRIMARY_LAW,
@@ -41,7 +42,7 @@ def draw_single(result, n: int, law: str, path: Path, dpi: int = DPI) -> None:
     fig = plot_deformed(result, title=(
         f"Fig. {n} reproduced: {obs} obstacle, μ = {mu:g}, λ_nc = {FIG_STIFFNESS:g}, "
         f"t = {result.times[-1]:.3g} s — {_law_title(law)}"))
-    fig.savefig(path, dpi=dpi)
+    save_figure(fig, path, dpi=dpi)
 
 
 def draw_panels(results_by_lam: list, n: int, law: str, path: Path, dpi: int = DPI) -> None:
@@ -56,7 +57,7 @@ def draw_panels(results_by_lam: list, n: int, law: str, path: Path, dpi: int = D
     fig.suptitle(f"Fig. {n} reproduced: {PANEL_FIGS[n]} obstacle, μ = {MU:g}, final time "
                  f"t = {results_by_lam[0].times[-1]:.3g} s — {_law_title(law)}", fontsize=11)
     fig.legend(handles=legend_handles(), loc="lower center", ncol=5, fontsize=8)
-    fig.savefig(path, dpi=dpi)
+    save_figure(fig, path, dpi=dpi)
 
 
 def draw_table1(rows: list[dict], path: Path, dpi: int = DPI) -> None:
@@ -79,7 +80,7 @@ def draw_table1(rows: list[dict], path: Path, dpi: int = DPI) -> None:
     ax.set_title("Table 1: max. penetration against λ_nc, μ = 0.4", fontsize=10)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
-    fig.savefig(path, dpi=dpi)
+    save_figure(fig, path, dpi=dpi)
 
 
 def draw_limit(studies: dict, results: dict, path: Path, dpi: int = DPI) -> None:
@@ -121,7 +122,7 @@ def draw_limit(studies: dict, results: dict, path: Path, dpi: int = DPI) -> None
         for a in (a1, a2, ax):
             a.grid(alpha=0.3)
     fig.suptitle(f"λ_nc → ∞ study, {PRIMARY_LAW} law, μ = {MU:g}", fontsize=11)
-    fig.savefig(path, dpi=dpi)
+    save_figure(fig, path, dpi=dpi)
 
 
 _SERIES = {("planar", "nodal"): ("C0", "-o"), ("circular", "nodal"): ("C1", "-s"),
@@ -156,7 +157,7 @@ def draw_signorini(errors: dict, path: Path, dpi: int = DPI) -> None:
         ax.legend(fontsize=7)
     fig.suptitle(f"Normal compliance against the rigid (Signorini) limit, μ = {MU:g}, "
                  f"t = T; filled: the fitted, asymptotic range", fontsize=11)
-    fig.savefig(path, dpi=dpi)
+    save_figure(fig, path, dpi=dpi)
 
 
 def draw_profiles(profiles: dict, path: Path, dpi: int = DPI) -> None:
@@ -187,7 +188,7 @@ def draw_profiles(profiles: dict, path: Path, dpi: int = DPI) -> None:
             ax.legend(fontsize=7)
     fig.suptitle(f"Contact-force profiles at t = T, μ = {MU:g} (nodal law: c_i = 1; "
                  f"distributed and Signorini: c_i = ω_i)", fontsize=11)
-    fig.savefig(path, dpi=dpi)
+    save_figure(fig, path, dpi=dpi)
 
 
 def draw_history(ramp, const, path: Path, dpi: int = DPI) -> None:
@@ -198,7 +199,7 @@ def draw_history(ramp, const, path: Path, dpi: int = DPI) -> None:
                                                wspace=0.12))
     for ax, r in zip(axes, (ramp, const)):
         draw_status_map(ax, r)
-    fig.savefig(path, dpi=dpi)
+    save_figure(fig, path, dpi=dpi)
 
 
 _DRAW = {"single": draw_single, "panels": draw_panels, "table1": draw_table1,
