@@ -1,8 +1,12 @@
-"""The three figure functions of barcontact.plotting on small solved problems."""
+"""The figure functions of barcontact.plotting on small solved problems, and the promise
+that the module touches no global matplotlib state (docs/api.md)."""
 
 from __future__ import annotations
 
+import inspect
 import io
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -81,7 +85,7 @@ def test_plot_deformed_colours_arrows_by_status(planar):
 
 
 def test_plot_deformed_into_given_axes_with_scale_and_title(circular):
-    fig = plotting._new_figure((6, 3))
+    fig = plotting.new_figure((6, 3))
     ax = fig.add_subplot()
     out = plotting.plot_deformed(circular, step=0, scale=5.0, ax=ax, title="my title")
     assert out is fig
@@ -132,3 +136,50 @@ def test_empty_result_is_an_error():
         plotting.plot_deformed(r)
     with pytest.raises(ValueError):
         plotting.plot_status_map(r)
+
+
+def test_importing_plotting_changes_no_global_state():
+    # A fresh interpreter: the back end chosen before the import must survive it, and
+    # neither pyplot nor a changed rcParams may appear.
+    code = (
+        "import sys, matplotlib\n"
+        "matplotlib.use('svg')\n"
+        "before = dict(matplotlib.rcParams)\n"
+        "import barcontact.plotting\n"
+        "assert matplotlib.get_backend() == 'svg', matplotlib.get_backend()\n"
+        "assert dict(matplotlib.rcParams) == before\n"
+        "assert 'matplotlib.pyplot' not in sys.modules\n"
+    )
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+
+
+def test_figures_save_without_pyplot_or_a_backend_switch(planar, tmp_path):
+    fig = plotting.plot_status_map(planar)
+    path = tmp_path / "status.png"
+    fig.savefig(path, dpi=50)
+    _non_trivial(image.imread(path))
+    assert "matplotlib.pyplot" not in sys.modules or fig.canvas.manager is None
+
+
+def test_old_private_name_is_an_alias():
+    assert plotting._new_figure is plotting.new_figure
+    fig = plotting.new_figure((4, 3), layout=None)
+    assert isinstance(fig, Figure) and fig.get_layout_engine() is None
+
+
+def test_draw_status_map_returns_its_axes(planar):
+    fig = plotting.new_figure((6, 3))
+    ax = fig.add_subplot()
+    assert plotting.draw_status_map(ax, planar) is ax
+    assert len(fig.axes) == 2  # the map and its colour bar
+
+
+PUBLIC = ["new_figure", "pressure_unit", "default_title", "legend_handles", "plot_deformed",
+          "plot_profiles", "plot_status_map", "draw_status_map"]
+
+
+@pytest.mark.parametrize("name", PUBLIC)
+def test_public_functions_have_numpydoc(name):
+    doc = inspect.getdoc(getattr(plotting, name))
+    assert "Parameters\n----------" in doc and "Returns\n-------" in doc

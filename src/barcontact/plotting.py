@@ -1,8 +1,10 @@
-"""Paper-style figures from a Result (matplotlib, Agg back end).
+"""Paper-style figures from a Result, with no global matplotlib state.
 
-All functions take a :class:`barcontact.results.Result` and return a matplotlib Figure
-(``plot_deformed`` draws into ``ax`` when given and returns that axes' figure).  They
-never solve anything.
+Every figure is built on a bare :class:`matplotlib.figure.Figure` (see :func:`new_figure`),
+not through ``pyplot``: importing this module selects no back end and changes no
+``rcParams``, the figures need no closing, ``fig.savefig`` works headless, and in a
+notebook the returned figure displays like any other.  The functions take a
+:class:`barcontact.results.Result` and never solve anything.
 
 Conventions (paper §5, Figs 5-10):
 
@@ -12,23 +14,31 @@ Conventions (paper §5, Figs 5-10):
   (−ξ_i, −p_i) at bottom node i (the foundation pushes the bar with (+ξ_i, +p_i), see
   docs/solver.md), drawn from the deformed contact surface;
 * stick, slip and separated nodes have the colours of :data:`STATUS_COLORS`.
+
+Examples
+--------
+>>> import barcontact as bc
+>>> from barcontact import plotting
+>>> result = bc.solve(bc.Problem(mesh=bc.Mesh(8, 2), time=bc.TimeGrid(steps=2)))
+>>> fig = plotting.plot_deformed(result)
+>>> type(fig).__name__, len(fig.axes)
+('Figure', 1)
 """
 
 from __future__ import annotations
 
-import matplotlib
+from dataclasses import dataclass
 
-matplotlib.use("Agg")
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.collections import LineCollection
+from matplotlib.colors import BoundaryNorm, ListedColormap
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.patches import Patch
 
-import numpy as np  # noqa: E402
-from matplotlib.collections import LineCollection  # noqa: E402
-from matplotlib.colors import BoundaryNorm, ListedColormap  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
-from matplotlib.lines import Line2D  # noqa: E402
-from matplotlib.patches import Patch  # noqa: E402
-
-from .contact.laws import SEPARATED, SLIP, STATUS_NAMES, STICK  # noqa: E402
-from .contact.obstacles import surface  # noqa: E402
+from .contact.laws import SEPARATED, SLIP, STATUS_NAMES, STICK
+from .contact.obstacles import surface
 
 #: Colour of each status, indexed by status code (0 separated, 1 stick, 2 slip).
 STATUS_COLORS = ("#9a9a9a", "#1f5fbf", "#d62728")
@@ -37,10 +47,28 @@ MESH_COLOR = "#4d4d4d"
 #: Above this height/width ratio of the data the axes stop being equal (the bar sank
 #: far into a soft foundation); the label then says the axes are not to scale.
 MAX_EQUAL_ASPECT = 1.0
+#: Margins of a figure that :func:`plot_deformed` makes itself (fractions of the figure).
+_LEFT, _RIGHT, _BOTTOM, _TOP = 0.07, 0.985, 0.12, 0.92
 
 
-def _new_figure(figsize, layout="constrained") -> Figure:
-    # A bare Figure (no pyplot): no global state, nothing to close, thread/process safe.
+def new_figure(figsize, layout="constrained") -> Figure:
+    """A bare figure with an Agg canvas attached, independent of pyplot.
+
+    Parameters
+    ----------
+    figsize : tuple of float
+        (width, height) in inches.
+    layout : str or None
+        The matplotlib layout engine (``"constrained"``, ``"tight"``, or None for fixed
+        margins).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        A figure that ``savefig`` can write at once; nothing global refers to it, so it
+        needs no closing and is safe in threads and worker processes.
+    """
+    # The canvas only rasterises this one figure; attaching it selects no global back end.
     from matplotlib.backends.backend_agg import FigureCanvasAgg
 
     fig = Figure(figsize=figsize, layout=layout)
@@ -48,9 +76,24 @@ def _new_figure(figsize, layout="constrained") -> Figure:
     return fig
 
 
+#: The former private name of :func:`new_figure`, kept for the applications that use it.
+_new_figure = new_figure
+
+
 def pressure_unit(result) -> str:
-    """Unit of p and ξ: N/m² (a pressure) for the distributed law, N/m (a nodal force
-    per unit depth) for the nodal law."""
+    """The unit of the contact pressure p and the friction traction ξ of a result.
+
+    Parameters
+    ----------
+    result : Result
+        A solved problem.
+
+    Returns
+    -------
+    str
+        ``"N/m"`` (a nodal force per unit depth) for the nodal law, ``"N/m²"`` (a
+        pressure) for the distributed and Signorini laws.
+    """
     return "N/m" if result.problem.contact.law == "nodal" else "N/m²"
 
 
@@ -65,6 +108,27 @@ def _step_index(result, step: int) -> int:
 
 
 def default_title(result, step: int = -1) -> str:
+    """The one-line description of a stored step used as the default figure title.
+
+    Parameters
+    ----------
+    result : Result
+        A solved problem.
+    step : int
+        Index into the stored steps (negative counts from the end).
+
+    Returns
+    -------
+    str
+        Obstacle kind, λ_nc, μ, the contact law and the time t (s) of the step.
+
+    Raises
+    ------
+    ValueError
+        If the result holds no converged step.
+    IndexError
+        If ``step`` is out of range.
+    """
     p = result.problem
     idx = _step_index(result, step)
     return (f"{p.obstacle.kind} obstacle, λ_nc = {p.contact.stiffness:g}, "
@@ -82,7 +146,19 @@ def _nice(v: float) -> float:
 
 
 def legend_handles(include_obstacle: bool = True) -> list:
-    """The legend entries of :func:`plot_deformed` (for a shared figure legend)."""
+    """The legend entries of :func:`plot_deformed`, for a legend shared by several panels.
+
+    Parameters
+    ----------
+    include_obstacle : bool
+        Add the entry of the foundation (leave it out when no panel shows one).
+
+    Returns
+    -------
+    list of matplotlib.artist.Artist
+        Stick, slip, separated, deformed mesh and (optionally) foundation entries, to pass
+        as ``handles=`` to ``Figure.legend`` or ``Axes.legend``.
+    """
     h = [
         Line2D([], [], color=STATUS_COLORS[STICK], marker="o", ms=4, lw=1.5,
                label="stick (traction arrow)"),
@@ -98,30 +174,75 @@ def legend_handles(include_obstacle: bool = True) -> list:
     return h
 
 
-def plot_deformed(result, step=-1, scale=1.0, ax=None, title=None):
-    """Deformed mesh at a stored step, the obstacle, and the interface traction arrows
-    (normal + tangential) from the contact surface, coloured by status (stick, slip,
-    separated) with a legend, in the style of the paper's Figs 5-10."""
+def plot_deformed(result, step: int = -1, scale: float = 1.0, ax: Axes | None = None,
+                  title: str | None = None) -> Figure:
+    """The deformed bar at a stored step, the foundation and the contact tractions.
+
+    Draws the deformed mesh, the obstacle y = Ψ(x), and the interface traction arrows
+    (−ξ_i, −p_i) from the deformed contact surface, coloured by status (stick, slip,
+    separated) with a legend, in the style of the paper's Figs 5-10.  The axes are equal
+    unless the bar sank so deep that the view would be a needle; the x label then says
+    "axes NOT equal".
+
+    Parameters
+    ----------
+    result : Result
+        A solved problem (bar or plane-strain model).
+    step : int
+        Index into the stored steps (negative counts from the end; default the last).
+    scale : float
+        Magnification of the displacements (1 = true scale).
+    ax : matplotlib.axes.Axes, optional
+        Draw into these axes (for multi-panel figures).  Without it a new 10-inch-wide
+        figure is made, whose height fits the equal-aspect view.
+    title : str, optional
+        Axes title; by default :func:`default_title`.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        The new figure, or ``ax.figure`` when ``ax`` is given.
+
+    Raises
+    ------
+    ValueError
+        If the result holds no converged step.
+    IndexError
+        If ``step`` is out of range.
+    """
     idx = _step_index(result, step)
-    prob = result.problem
     own = ax is None
     if own:
         # Fixed margins: a layout engine would cost more than the drawing itself.
-        fig = _new_figure((10.0, 4.0), layout=None)
-        fig.subplots_adjust(left=0.07, right=0.985, bottom=0.12, top=0.92)
+        fig = new_figure((10.0, 4.0), layout=None)
+        fig.subplots_adjust(left=_LEFT, right=_RIGHT, bottom=_BOTTOM, top=_TOP)
         ax = fig.add_subplot()
-    fig = ax.figure
+    X, Y = _deformed_nodes(result, idx, scale)
+    _draw_mesh(ax, X, Y)
+    view = _View.around(result.problem, X, Y)
+    key_txt, tip = _draw_tractions(ax, result, idx, X[0], Y[0], view.base)
+    if tip is not None:
+        view.ymin = min(view.ymin, tip)
+    lo, hi, equal = _frame(ax, view)
+    _label(ax, result, step, idx, scale, equal, key_txt, title)
+    ax.legend(handles=legend_handles(view.finite.any()), fontsize=7, loc="upper center",
+              ncol=5, framealpha=0.85, handlelength=1.6, columnspacing=1.2)
+    if own and equal:
+        _fit_height(ax.figure, (hi - lo) / view.width)
+    return ax.figure
+
+
+def _deformed_nodes(result, idx: int, scale: float) -> tuple[np.ndarray, np.ndarray]:
+    """Deformed x and y of every grid node, arrays (ny+1, nx+1) in m."""
     x, y = np.asarray(result.x), np.asarray(result.y)
     u = np.asarray(result.records["u"][idx])
     w = np.asarray(result.records["w"][idx])
-    p = np.asarray(result.records["pressure"][idx])
-    xi = np.asarray(result.records["traction"][idx])
-    st = np.asarray(result.records["status"][idx])
-    X = x[None, :] + scale * u
     v = result.records.get("v")  # plane strain: the field v(x, y); the bar: w up y
-    Y = y[:, None] + scale * (np.asarray(v[idx]) if v else w[None, :])
+    return x[None, :] + scale * u, y[:, None] + scale * (np.asarray(v[idx]) if v else w[None, :])
 
-    # --- deformed mesh: every grid row and column, outline heavier.
+
+def _draw_mesh(ax, X, Y) -> None:
+    """Every grid row and column, the outline heavier."""
     segs = [np.column_stack([X[j], Y[j]]) for j in range(X.shape[0])]
     segs += [np.column_stack([X[:, i], Y[:, i]]) for i in range(X.shape[1])]
     lw = 0.35 if X.shape[1] > 40 else 0.6
@@ -132,29 +253,70 @@ def plot_deformed(result, step=-1, scale=1.0, ax=None, title=None):
                               np.column_stack([X[::-1, 0], Y[::-1, 0]])])
     ax.plot(outline[:, 0], outline[:, 1], color="black", lw=0.9, zorder=3)
 
-    # --- extent of the bar (without arrows) decides the axes.
-    xmin, xmax = min(X.min(), 0.0), max(X.max(), prob.geometry.length)
-    ymin, ymax = Y.min(), Y.max()
-    span_x = xmax - xmin
-    pad_x = 0.04 * span_x
-    xs = np.linspace(xmin - pad_x, xmax + pad_x, 600)
-    psi = surface(prob.obstacle, xs)
-    finite = np.isfinite(psi)
-    if finite.any():
-        ymin = min(ymin, np.nanmin(psi))
-        ymax = max(ymax, np.nanmax(psi))
-    span_y = max(ymax - ymin, 1e-12)
 
-    # --- traction arrows on the foundation: (−ξ, −p), scaled to a fraction of the view.
-    base = max(span_x, span_y)
-    arrow_len = 0.1 * base
+@dataclass
+class _View:
+    """The data extent (m) that decides the axes: the bar, the foundation, the arrows."""
+
+    xmin: float
+    xmax: float
+    ymin: float
+    ymax: float
+    xs: np.ndarray  # abscissae of the drawn foundation
+    psi: np.ndarray  # Ψ(xs), NaN where there is no obstacle
+    finite: np.ndarray  # where Ψ(xs) exists
+
+    @classmethod
+    def around(cls, prob, X, Y) -> _View:
+        """The extent of the deformed bar (without arrows) and of the foundation under it."""
+        xmin, xmax = min(X.min(), 0.0), max(X.max(), prob.geometry.length)
+        pad_x = 0.04 * (xmax - xmin)
+        xs = np.linspace(xmin - pad_x, xmax + pad_x, 600)
+        psi = surface(prob.obstacle, xs)
+        finite = np.isfinite(psi)
+        ymin, ymax = Y.min(), Y.max()
+        if finite.any():
+            ymin = min(ymin, np.nanmin(psi))
+            ymax = max(ymax, np.nanmax(psi))
+        return cls(xmin, xmax, ymin, ymax, xs, psi, finite)
+
+    @property
+    def span_x(self) -> float:
+        return self.xmax - self.xmin
+
+    @property
+    def pad_x(self) -> float:
+        return 0.04 * self.span_x
+
+    @property
+    def width(self) -> float:
+        """Width of the x range shown, padding included (m)."""
+        return self.span_x + 2 * self.pad_x
+
+    @property
+    def span_y(self) -> float:
+        return max(self.ymax - self.ymin, 1e-12)
+
+    @property
+    def base(self) -> float:
+        return max(self.span_x, self.span_y)
+
+
+def _draw_tractions(ax, result, idx: int, bx, by, base: float) -> tuple[str, float | None]:
+    """Arrows (−ξ, −p) at the contact nodes and a marker at every bottom node.
+
+    Returns the key text (the length of a round traction) and the lowest arrow tip (m),
+    None when no arrow is drawn.  The longest arrow is a tenth of ``base``.
+    """
+    p = np.asarray(result.records["pressure"][idx])
+    xi = np.asarray(result.records["traction"][idx])
+    st = np.asarray(result.records["status"][idx])
     mag = np.hypot(p, xi)
     fmax = float(mag.max()) if mag.size else 0.0
     active = (st != SEPARATED) & (mag > 0)
-    bx, by = X[0], Y[0]
+    tip = None
     if fmax > 0:
-        ref = _nice(fmax)
-        k = arrow_len / fmax  # metres of arrow per unit of traction
+        k = 0.1 * base / fmax  # metres of arrow per unit of traction
         for code in (STICK, SLIP):
             sel = active & (st == code)
             if sel.any():
@@ -163,7 +325,8 @@ def plot_deformed(result, step=-1, scale=1.0, ax=None, title=None):
                           headwidth=3.5, headlength=4.0, headaxislength=3.5, zorder=5)
         tips = by[active] - k * p[active]
         if tips.size:
-            ymin = min(ymin, float(tips.min()))
+            tip = float(tips.min())
+        ref = _nice(fmax)
         key_txt = f"arrow {ref * k:.3g} m = {ref:g} {pressure_unit(result)}"
     else:
         key_txt = "no contact traction"
@@ -172,22 +335,35 @@ def plot_deformed(result, step=-1, scale=1.0, ax=None, title=None):
         if sel.any():
             ax.plot(bx[sel], by[sel], ls="none", marker="o", ms=2.2 if code == SEPARATED else 2.6,
                     color=STATUS_COLORS[code], zorder=6)
+    return key_txt, tip
 
-    # --- axes: equal unless the bar sank so deep that the view would be a needle.
-    span_y = max(ymax - ymin, 1e-12)
-    pad_y = 0.06 * span_y
+
+def _frame(ax, view: _View) -> tuple[float, float, bool]:
+    """Set the limits, fill the foundation, and make the axes equal when the view allows.
+
+    Returns the y limits (m) and whether the axes are equal.
+    """
+    span_y = view.span_y
     # Head room above the bar for the one-row legend.
-    lo, hi = ymin - pad_y, ymax + pad_y + 0.2 * span_y
-    ax.set_xlim(xmin - pad_x, xmax + pad_x)
+    lo, hi = view.ymin - 0.06 * span_y, view.ymax + 0.06 * span_y + 0.2 * span_y
+    ax.set_xlim(view.xmin - view.pad_x, view.xmax + view.pad_x)
     ax.set_ylim(lo, hi)
-    if finite.any():
-        ax.fill_between(xs, np.where(finite, psi, np.nan), lo - 10 * span_y,
-                        where=finite, color=OBSTACLE_COLOR, alpha=0.3, lw=0, zorder=1)
-        ax.plot(xs, psi, color=OBSTACLE_COLOR, lw=1.2, zorder=1.5)
+    if view.finite.any():
+        ax.fill_between(view.xs, np.where(view.finite, view.psi, np.nan), lo - 10 * span_y,
+                        where=view.finite, color=OBSTACLE_COLOR, alpha=0.3, lw=0, zorder=1)
+        ax.plot(view.xs, view.psi, color=OBSTACLE_COLOR, lw=1.2, zorder=1.5)
         ax.set_ylim(lo, hi)
-    equal = (hi - lo) / (span_x + 2 * pad_x) <= MAX_EQUAL_ASPECT
+    equal = (hi - lo) / view.width <= MAX_EQUAL_ASPECT
     if equal:
         ax.set_aspect("equal", adjustable="box")
+    return lo, hi, equal
+
+
+def _label(ax, result, step: int, idx: int, scale: float, equal: bool, key_txt: str,
+           title: str | None) -> None:
+    """Axis labels (scale, arrow key, status counts, max penetration) and the title."""
+    st = np.asarray(result.records["status"][idx])
+    w = np.asarray(result.records["w"][idx])
     scale_txt = "true scale (×1)" if scale == 1 else f"×{scale:g}"
     note = f"displacements {scale_txt}" + ("" if equal else "; axes NOT equal (deep sinking)")
     n_stick = int(np.count_nonzero(st == STICK))
@@ -199,29 +375,47 @@ def plot_deformed(result, step=-1, scale=1.0, ax=None, title=None):
     ax.set_ylabel("y (m)", fontsize=8)
     ax.tick_params(labelsize=7)
     ax.set_title(default_title(result, step) if title is None else title, fontsize=9)
-    ax.legend(handles=legend_handles(finite.any()), fontsize=7, loc="upper center",
-              ncol=5, framealpha=0.85, handlelength=1.6, columnspacing=1.2)
-    if own and equal:
-        # Fit the figure height to the equal-aspect axes instead of leaving white bands.
-        width_in = fig.get_figwidth() * (0.985 - 0.07)
-        ratio = (hi - lo) / (span_x + 2 * pad_x)
-        height = float(np.clip(width_in * ratio + 1.25, 2.8, 9.0))
-        fig.set_figheight(height)
-        fig.subplots_adjust(bottom=0.8 / height, top=1.0 - 0.4 / height)
-    return fig
 
 
-def plot_profiles(result, step=-1):
-    """Pressure p and tangential traction ξ (with ±μp) along x at a stored step."""
+def _fit_height(fig, ratio: float) -> None:
+    """Fit the figure height to equal-aspect axes of height/width ``ratio`` (no white bands)."""
+    width_in = fig.get_figwidth() * (_RIGHT - _LEFT)
+    height = float(np.clip(width_in * ratio + 1.25, 2.8, 9.0))
+    fig.set_figheight(height)
+    fig.subplots_adjust(bottom=0.8 / height, top=1.0 - 0.4 / height)
+
+
+def plot_profiles(result, step: int = -1) -> Figure:
+    """Pressure p and tangential traction ξ (with the Coulomb bounds ±μp) along x.
+
+    Parameters
+    ----------
+    result : Result
+        A solved problem.
+    step : int
+        Index into the stored steps (negative counts from the end; default the last).
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        Two axes sharing x (m): p on top, ξ and ±μp below, in the unit of
+        :func:`pressure_unit`; markers coloured by status.
+
+    Raises
+    ------
+    ValueError
+        If the result holds no converged step.
+    IndexError
+        If ``step`` is out of range.
+    """
     idx = _step_index(result, step)
-    prob = result.problem
     x = np.asarray(result.x)
     p = np.asarray(result.records["pressure"][idx])
     xi = np.asarray(result.records["traction"][idx])
     st = np.asarray(result.records["status"][idx])
-    mu = prob.friction.coefficient
+    mu = result.problem.friction.coefficient
     unit = pressure_unit(result)
-    fig = _new_figure((8.0, 5.5))
+    fig = new_figure((8.0, 5.5))
     ax1, ax2 = fig.subplots(2, 1, sharex=True)
     ax1.plot(x, p, color="black", lw=1.0, label="p")
     ax2.plot(x, xi, color="black", lw=1.0, label="ξ")
@@ -244,15 +438,50 @@ def plot_profiles(result, step=-1):
     return fig
 
 
-def plot_status_map(result):
-    """Status (separated / stick / slip) over x (horizontal) and time (vertical)."""
-    fig = _new_figure((8.0, 3.8))
+def plot_status_map(result) -> Figure:
+    """The status of every bottom node over x (horizontal) and time (vertical).
+
+    Parameters
+    ----------
+    result : Result
+        A solved problem.
+
+    Returns
+    -------
+    matplotlib.figure.Figure
+        One axes drawn by :func:`draw_status_map`, with a colour bar.
+
+    Raises
+    ------
+    ValueError
+        If the result holds no converged step.
+    """
+    fig = new_figure((8.0, 3.8))
     draw_status_map(fig.add_subplot(), result)
     return fig
 
 
-def draw_status_map(ax, result) -> None:
-    """The body of :func:`plot_status_map`, drawn into ``ax`` (for multi-panel figures)."""
+def draw_status_map(ax: Axes, result) -> Axes:
+    """Draw the body of :func:`plot_status_map` into ``ax`` (for multi-panel figures).
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The axes to draw into; a colour bar is added next to it on ``ax.figure``.
+    result : Result
+        A solved problem.
+
+    Returns
+    -------
+    matplotlib.axes.Axes
+        ``ax``: one cell per bottom node (x in m) and stored step (t in s), coloured by
+        status (:data:`STATUS_COLORS`).
+
+    Raises
+    ------
+    ValueError
+        If the result holds no converged step.
+    """
     st = np.asarray(result.status)
     if st.ndim != 2 or st.shape[0] == 0:
         raise ValueError("the result holds no converged step")
@@ -277,3 +506,4 @@ def draw_status_map(ax, result) -> None:
     ax.set_title(f"Status of the bottom nodes: {prob.obstacle.kind}, λ_nc = "
                  f"{prob.contact.stiffness:g}, μ = {prob.friction.coefficient:g}, "
                  f"{prob.contact.law} law, {hist} load", fontsize=9)
+    return ax
