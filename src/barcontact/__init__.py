@@ -1,10 +1,45 @@
 """barcontact: quasistatic frictional contact of a linear elastic 2D bar (Sofonea-Shillor
 model) with a deformable foundation, after Barboteu, Djehaf, Shillor and Sofonea (2017).
 
+The package root is the façade: :class:`Problem` and its sections, :func:`solve`,
+:func:`solve_many`, :func:`read_result`, :func:`write_result` and :func:`load_config`
+(docs/api.md).  Behind it, from the bottom layer up (docs/architecture.md):
+
+========================  ==============================================================
+``problem``               frozen dataclasses of one problem, SI units; ``Problem.diff``
+``config``                TOML <-> Problem: the schema, its checks and messages
+``fem``                   the grid and its DOF maps, the element, assembly, plane strain
+``contact``               normal-compliance laws, Coulomb projection and status rule,
+                          obstacles, the KKT/Coulomb residuals of a result
+``solvers``               generalised Newton, the condensed fast path, linear back ends,
+                          the Signorini solver
+``results``               :class:`Result`, ``StepRecord``, summary.json and contact.csv
+``stepping``, ``many``    the time loop with bisection and resume; :func:`solve_many`
+``io``, ``plotting``      results.h5 / results.xdmf and output folders; figures
+``apps``                  the paper reproduction, parameter sweeps, studies
+``cli``                   the ``barcontact`` command
+========================  ==============================================================
+
+A typical session builds a problem, solves it, and writes or reads the result:
+
 >>> import barcontact as bc
->>> result = bc.solve(bc.Problem(mesh=bc.Mesh(16, 2)))
->>> result.converged
+>>> problem = bc.Problem(mesh=bc.Mesh(16, 2), friction=bc.Friction(coefficient=0.4))
+>>> problem == bc.parse_config({"mesh": {"nx": 16, "ny": 2}, "friction": {"coefficient": 0.4}})
 True
+>>> result = bc.solve(problem)            # bc.load_config("case.toml") reads a file instead
+>>> result.converged, len(result.steps), result.w.shape
+(True, 11, (11, 17))
+>>> result.summary()["max_penetration"] > 0
+True
+>>> runs = bc.solve_many(problem, [{"contact.stiffness": s} for s in (10.0, 1e3)])
+>>> [r.problem.contact.stiffness for r in runs]
+[10.0, 1000.0]
+>>> import pathlib, tempfile
+>>> path = pathlib.Path(tempfile.mkdtemp()) / "results.h5"
+>>> bc.write_result(result, path)
+>>> bc.read_result(path).steps == result.steps
+True
+>>> import shutil; shutil.rmtree(path.parent)
 """
 
 from __future__ import annotations
@@ -21,9 +56,34 @@ from ._version import __version__
 def solve(problem: Problem, on_step=None) -> Result:
     """Solve the quasistatic frictional contact history of ``problem``.
 
-    on_step: optional callable receiving each converged StepRecord (progress, checkpoints).
-    Returns a :class:`Result`; ``result.converged`` is False if a step failed even after
-    bisection, and then the result holds every step completed before it.
+    Every nominal step t_n = nT/N, n = 1..N, is solved by the globalised generalised
+    Newton method to ``problem.solver.tolerance`` (docs/solver.md); a step that fails is
+    bisected up to ``problem.solver.bisection_depth`` times before the solve gives up.
+
+    Parameters
+    ----------
+    problem : Problem
+        The problem, every value in SI units (lengths in m, E and tractions in N/m²,
+        λ_nc in N/m³ for the distributed law and N/m² for the nodal one, t in s).
+    on_step : callable, optional
+        Called with each converged :class:`~barcontact.results.StepRecord` as soon as
+        it is solved, in step order (progress reports, checkpoints).
+
+    Returns
+    -------
+    Result
+        The converged steps, stacked along a leading step axis (``result.w`` has shape
+        (steps, nx+1) in m, ``result.pressure`` is in the unit of the law).
+        ``result.converged``: True when every step 1..N converged, so the result holds
+        all N steps.  False when a step failed even after bisection; the result then
+        holds every step completed before it, ``result.failed_step`` names the failed
+        step and ``result.message`` says why.  A failed solve does not raise.
+
+    Raises
+    ------
+    ValueError
+        If the problem names an unknown contact law, obstacle kind, model or linear
+        solver.  (``load_config`` checks every value of a TOML file before this.)
     """
     from .stepping import run
 
