@@ -2,7 +2,16 @@
 
 The schema is one table, ``SCHEMA``: section → key → Field.  ``parse_config`` checks a
 plain dict (as ``tomllib`` returns it) against it and builds the frozen dataclasses of
-``problem.py``; ``load_config`` reads the file first.
+``problem.py``; ``load_config`` reads the file first.  Every key, its default, unit and
+accepted range: docs/config.md.
+
+>>> from barcontact.config import parse_config
+>>> parse_config({"contact": {"stiffness": 1e3}}).contact.stiffness
+1000.0
+>>> parse_config({"contact": {"stifness": 1e3}})
+Traceback (most recent call last):
+...
+barcontact.config.ConfigError: contact.stifness: unknown key; accepted: ...
 """
 
 from __future__ import annotations
@@ -260,7 +269,28 @@ def _section(data: dict, name: str) -> dict:
 
 
 def parse_config(data: dict) -> Problem:
-    """Validate a TOML-like dict and build the Problem.  Raises ConfigError."""
+    """Validate a TOML-like dict against the schema and build the Problem.
+
+    Parameters
+    ----------
+    data : dict
+        Sections → keys → values, as ``tomllib.loads`` returns them; a missing section
+        or key takes its default (docs/config.md), values in SI units.
+
+    Returns
+    -------
+    Problem
+        The validated problem.
+
+    Raises
+    ------
+    ConfigError
+        On the first unknown section or key (with the nearest valid name), a missing
+        required key, a value of the wrong type or out of range, or an inconsistent
+        combination (a table obstacle whose x does not cover the bar, a stiffness given
+        with the Signorini law, a mesh of more than ``MAX_CELLS`` cells).  The message is
+        one line naming ``section.key`` and what is accepted.
+    """
     if not isinstance(data, dict):
         raise ConfigError(f"config: expected a table, got {_show(data)}")
     for name in data:
@@ -345,8 +375,25 @@ MAX_CONFIG_BYTES = 16 * 2**20
 
 
 def read_config_bytes(path: str | Path) -> bytes:
-    """The bytes of a config file, at most MAX_CONFIG_BYTES; raises ConfigError.
+    """The bytes of a config file, at most MAX_CONFIG_BYTES.
 
+    Parameters
+    ----------
+    path : str or Path
+        The config file.
+
+    Returns
+    -------
+    bytes
+        Its whole content.
+
+    Raises
+    ------
+    ConfigError
+        If the file is missing, unreadable, not a regular file, or too large.
+
+    Notes
+    -----
     Only a regular file is read: a FIFO would block and /dev/zero would fill the memory.
     The file is opened non-blocking (a FIFO without a writer opens at once) and checked
     with fstat on the open descriptor, so that it cannot be swapped in between.
@@ -374,8 +421,23 @@ def read_config_bytes(path: str | Path) -> bytes:
 
 
 def read_config_text(path: str | Path) -> str:
-    """The text of a config file (UTF-8, a leading byte-order mark dropped); unreadable,
-    special, oversized or non-UTF-8 files raise ConfigError."""
+    """The text of a config file, decoded as UTF-8 with a leading byte-order mark dropped.
+
+    Parameters
+    ----------
+    path : str or Path
+        The config file.
+
+    Returns
+    -------
+    str
+        Its text.
+
+    Raises
+    ------
+    ConfigError
+        For the files :func:`read_config_bytes` refuses, and for text that is not UTF-8.
+    """
     data = read_config_bytes(path)
     try:
         # utf-8-sig: editors on Windows start UTF-8 files with a BOM, which TOML rejects
@@ -386,7 +448,25 @@ def read_config_text(path: str | Path) -> str:
 
 
 def loads_toml(text: str, source: str = "config") -> dict:
-    """tomllib.loads with its failures as ConfigError naming ``source``."""
+    """``tomllib.loads``, with its failures as a one-line ConfigError.
+
+    Parameters
+    ----------
+    text : str
+        TOML text (a leading byte-order mark is ignored).
+    source : str
+        What the text came from, named in the error message.
+
+    Returns
+    -------
+    dict
+        The parsed tables, not yet checked against the schema.
+
+    Raises
+    ------
+    ConfigError
+        If the text is malformed TOML or nested too deeply.
+    """
     try:
         return tomllib.loads(text.removeprefix("\ufeff"))
     except tomllib.TOMLDecodeError as exc:
@@ -397,15 +477,74 @@ def loads_toml(text: str, source: str = "config") -> dict:
 
 
 def read_toml(path: str | Path) -> dict:
-    """Read a TOML file; malformed TOML or an unreadable file becomes a ConfigError."""
+    """Read and parse a TOML file, without checking it against the schema.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file.
+
+    Returns
+    -------
+    dict
+        The parsed tables.
+
+    Raises
+    ------
+    ConfigError
+        If the file cannot be read (:func:`read_config_text`) or is malformed TOML.
+    """
     return loads_toml(read_config_text(path), str(path))
 
 
 def parse_config_text(text: str, source: str = "config") -> Problem:
-    """Parse and validate config TOML text; ``source`` names it in errors."""
+    """Parse and validate config TOML text.
+
+    Parameters
+    ----------
+    text : str
+        The TOML text of a config.
+    source : str
+        What the text came from, named in error messages.
+
+    Returns
+    -------
+    Problem
+        As :func:`parse_config` builds it.
+
+    Raises
+    ------
+    ConfigError
+        If the text is malformed TOML or fails the schema.
+    """
     return parse_config(loads_toml(text, source))
 
 
 def load_config(path: str | Path) -> Problem:
-    """Read and validate a TOML config file; returns the Problem (raises ConfigError)."""
+    """Read and validate a TOML config file (``barcontact run`` reads its config so).
+
+    Parameters
+    ----------
+    path : str or Path
+        The config file (a regular file of at most 16 MiB of UTF-8 TOML).
+
+    Returns
+    -------
+    Problem
+        The validated problem; keys the file leaves out take their defaults.
+
+    Raises
+    ------
+    ConfigError
+        If the file cannot be read, is malformed TOML, or fails the schema (one line
+        naming ``section.key`` and the accepted values).
+
+    Examples
+    --------
+    >>> import barcontact as bc
+    >>> bc.load_config("no-such.toml")
+    Traceback (most recent call last):
+    ...
+    barcontact.config.ConfigError: no-such.toml: no such config file
+    """
     return parse_config(read_toml(path))
