@@ -19,6 +19,7 @@ from typing import Any, Callable
 from .problem import (CONTACT_LAWS, LINEAR_SOLVERS, MODEL_KINDS, OBSTACLE_KINDS, Contact,
                       Friction, Geometry, Load, Material, Mesh, Model, Obstacle, Problem,
                       SolverOptions, TimeGrid)
+from .problem import SUPPORT_KINDS, Supports
 
 
 class ConfigError(ValueError):
@@ -217,6 +218,8 @@ SCHEMA: dict[str, dict[str, tuple[Field, Any]]] = {
         "bisection_depth": (_integer(0, MAX_BISECTION_DEPTH), 6),
     },
     "model": {"kind": (_choice(MODEL_KINDS), "bar")},
+    "supports": {"left": (_choice(SUPPORT_KINDS), "clamped"),
+                 "right": (_choice(SUPPORT_KINDS), "free")},
 }
 #: Which obstacle keys each kind uses.
 OBSTACLE_KEYS = {"planar": ("level",), "circular": ("center", "radius"), "table": ("x", "y")}
@@ -326,6 +329,8 @@ def parse_config(data: dict) -> Problem:
         if xs[0] > 0.0 or xs[-1] < geo.length:
             raise ConfigError(f"obstacle.x: expected values covering [0, {geo.length:g}] "
                               f"(the bar), got [{xs[0]:g}, {xs[-1]:g}]")
+    supports = Supports(**values["supports"])
+    check_supports(supports)
     return Problem(
         geometry=geo,
         material=Material(**values["material"]),
@@ -337,7 +342,17 @@ def parse_config(data: dict) -> Problem:
         time=TimeGrid(**values["time"]),
         solver=SolverOptions(**values["solver"]),
         model=Model(**values["model"]),
+        supports=supports,
     )
+
+
+def check_supports(supports: Supports) -> None:
+    """Refuse end supports that leave a rigid-body mode (K singular): ConfigError naming
+    the free modes."""
+    modes = supports.rigid_modes()
+    if modes:
+        raise ConfigError(f'supports: left = "{supports.left}", right = "{supports.right}" '
+                          f'leaves {" and ".join(modes)} free; clamp one end')
 
 
 #: A config is a few hundred bytes; a larger file is a mistake (a log, a data file).

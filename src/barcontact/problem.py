@@ -26,6 +26,8 @@ OBSTACLE_KINDS = ("planar", "circular", "table")
 MODEL_KINDS = ("bar", "plane-strain")
 #: The linear solver back ends.
 LINEAR_SOLVERS = ("direct", "cgs-ilu", "plain")
+#: The end supports of the bar (docs/model.md, "Boundary conditions").
+SUPPORT_KINDS = ("clamped", "simple", "free")
 
 
 @dataclass(frozen=True)
@@ -192,6 +194,37 @@ class Model:
 
 
 @dataclass(frozen=True)
+class Supports:
+    """The supports of the ends x = 0 (``left``) and x = L (``right``).
+
+    ``"clamped"``: u on the whole end section and w fixed (paper (2.3)); ``"simple"``: w
+    fixed, u free; ``"free"``: nothing fixed.  A combination that leaves a rigid-body mode
+    is refused by ``rigid_modes`` (config.py, stepping.py).
+    """
+
+    left: str = "clamped"
+    right: str = "free"
+
+    def rigid_modes(self) -> tuple[str, ...]:
+        """The zero-energy modes these supports leave free (empty when none).
+
+        The bar's energy ∫ E1 u_x² + E6 (u_y + w_x)² vanishes exactly for u = c − θy,
+        w = d + θx: a clamped end fixes all three, a simple end fixes w at one point,
+        which kills the rotation only together with w fixed at the other end.
+        """
+        ends = (self.left, self.right)
+        if "clamped" in ends:
+            return ()
+        modes = ["the horizontal translation u = const"]
+        fixed_w = ends.count("simple")
+        if fixed_w == 0:
+            modes.append("the vertical translation w = const")
+        if fixed_w < 2:
+            modes.append("the rotation w = θx, u = −θy")
+        return tuple(modes)
+
+
+@dataclass(frozen=True)
 class Problem:
     """One complete problem: the data of paper §5 by default."""
 
@@ -205,6 +238,7 @@ class Problem:
     time: TimeGrid = field(default_factory=TimeGrid)
     solver: SolverOptions = field(default_factory=SolverOptions)
     model: Model = field(default_factory=Model)
+    supports: Supports = field(default_factory=Supports)
 
     def replace(self, **sections) -> "Problem":
         """A copy with whole sections replaced, e.g. ``p.replace(contact=Contact(1e3))``."""

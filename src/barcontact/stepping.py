@@ -15,9 +15,11 @@ from .solvers.condensed import FastPath
 from .contact.laws import classify, law_weights, normal_pressure, penetration
 from .solvers.linalg import make_solver
 from .fem.models import bottom_u_diagonal, model_for
+from .fem.supports import fast_ends
 from .solvers.newton import ContactLine, NewtonReport, StepSolver
 from .solvers.signorini import SignoriniLine, SignoriniStepSolver, penetration_tolerance
 from .contact.obstacles import gap
+from .config import check_supports
 from .problem import Problem
 from .results import Result, StepRecord
 
@@ -37,23 +39,24 @@ class Discretization:
     def __init__(self, problem: Problem):
         self.problem = problem
         self.model = model = model_for(problem)
-        self.grid = grid = model.grid_class(problem.geometry, problem.mesh)
+        check_supports(problem.supports)
+        self.grid = grid = model.grid_class(problem.geometry, problem.mesh, problem.supports)
         mat = problem.material
         free = grid.free_dofs
         self.n_free = free.size
         self.F_nominal = nominal_load(problem, grid, model.volume_load)
-        # Free-DOF positions of the bottom u and of w, nodes 1..nx (node 0 is clamped).
+        # Free-DOF positions of the bottom u and of w at the nodes whose w is free.
         pos = np.full(grid.n_dofs, -1)
         pos[free] = np.arange(free.size)
         self.free_pos = pos
-        nodes = np.arange(1, grid.nx + 1)
+        nodes = grid.contact_nodes
         self.contact_nodes = nodes
         self.c_all = law_weights(grid, problem.contact.law)
         self.g_all = gap(problem.obstacle, grid.x, problem.geometry.half_thickness)
         uf = pos[grid.bottom_u_dofs[nodes]]
         wf = pos[grid.w_dofs[nodes]]
         c = self.c_all[nodes]
-        k_diag = bottom_u_diagonal(model.element_stiffness(grid, mat), nodes.size)
+        k_diag = bottom_u_diagonal(model.element_stiffness(grid, mat), nodes, grid.nx)
         # r_i = κ K_ii / c_i makes c_i r_i the diagonal stiffness of the bottom u DOF,
         # so the stick rows of the Newton matrix are scaled like the equilibrium rows.
         r = problem.solver.augmentation * k_diag / c
@@ -137,9 +140,10 @@ def record_step(disc: Discretization, n: int, t: float, X: np.ndarray,
 
 def uses_fast_path(disc: Discretization) -> bool:
     """The condensed fast path serves ``linear = "direct"`` for the bar model with a
-    penalty law; its fast diagonalisation is the bar's, and Signorini adds unknowns."""
+    penalty law; its fast diagonalisation is the bar's, and Signorini adds unknowns.  A
+    simple end (fem/supports.py) also takes the assembled path."""
     return (disc.problem.solver.linear == "direct" and disc.model.kind == "bar"
-            and not disc.signorini)
+            and not disc.signorini and fast_ends(disc.problem.supports) is not None)
 
 
 #: Dense (2 nx)² arrays the fast path holds at its peak: S, the Cholesky factor of S, the
@@ -177,7 +181,7 @@ def memory_estimate(problem: Problem) -> tuple[str, float, float]:
     history = 8.0 * 6 * (nx + 1) * (ny + 1) * problem.time.steps
     sparse = 2 * 16.0 * n_eq * 2 * 2 * (dofs * (ny + 2) + 1) + history
     fast = problem.solver.linear == "direct" and problem.model.kind == "bar" \
-        and problem.contact.law != "signorini"
+        and problem.contact.law != "signorini" and fast_ends(problem.supports) is not None
     if not fast:
         return "sparse", sparse, sparse
     return "fast", FAST_PATH_COPIES * 8.0 * (2 * nx) ** 2 + history, sparse

@@ -25,6 +25,14 @@ assembled K of ``assembly.py``.
 
 Free-DOF layout (the one of ``Grid.free_dofs``): u at (i, j), i = 1..nx, j = 0..ny, in
 row-major (j, i) order, then w at i = 1..nx.
+
+Other end supports (``ends``, one letter per end, D = u and w fixed, N = natural) keep
+this structure whenever u and w are fixed at the same ends (clamped–free, free–clamped,
+clamped–clamped, see ``supports.py``): "ND" is the mirror image of "DN" (the nodes
+i = 0..nx−1 and the basis sin(θ_k (nx − i))), and "DD" has the nodes i = 1..nx−1 and the
+DST-I basis sin(kπ i/nx), k = 1..nx−1, with W = I.  In every case Mx v_k = m_k W v_k and
+Ax v_k = ax_k W v_k with the same m_k(θ_k), ax_k(θ_k), and Σᵢ Wᵢ sin² = nx/2, so only
+the transforms, the weights W and the end rows of Ax, Mx, Bx depend on the ends.
 """
 
 from __future__ import annotations
@@ -60,19 +68,28 @@ class StripOperator:
     """The clamped stiffness K of the uniform bar grid, in fast-diagonalised form.
 
     nx, ny: mesh; a, b: element width and height (m); h: half thickness (m);
-    E1, E6: the elastic constants (N/m²).
+    E1, E6: the elastic constants (N/m²); ends: "DN" (clamped–free), "ND" (free–clamped)
+    or "DD" (clamped–clamped).  ``self.nx`` is the number of free line nodes: nx for
+    "DN" and "ND", nx − 1 for "DD".
     """
 
-    def __init__(self, nx: int, ny: int, a: float, b: float, h: float, E1: float, E6: float):
-        self.nx, self.ny, self.a, self.b, self.h = nx, ny, a, b, h
+    def __init__(self, nx: int, ny: int, a: float, b: float, h: float, E1: float, E6: float,
+                 ends: str = "DN"):
+        if ends not in ("DN", "ND", "DD"):
+            raise ValueError(f"fast path: ends must be DN, ND or DD, got {ends!r}")
+        self.ends, self.cells = ends, nx
+        n = nx - 1 if ends == "DD" else nx
+        self.nx, self.ny, self.a, self.b, self.h = n, ny, a, b, h
         self.E1, self.E6 = E1, E6
-        n = nx
-        # 1D matrices in x on nodes 1..nx: diagonal vectors, constant off-diagonals.
+        # Line nodes of the free DOFs, increasing.
+        self.nodes = np.arange(0 if ends == "ND" else 1, n + (0 if ends == "ND" else 1))
+        # The natural end's row of the 1D matrices in x (halved diagonal), if any.
+        nat = {"DN": [-1], "ND": [0], "DD": []}[ends]
         self.Ax_d = np.full(n, 2.0 / a)
-        self.Ax_d[-1] = 1.0 / a
+        self.Ax_d[nat] = 1.0 / a
         self.Ax_o = -1.0 / a
         self.Mx_d = np.full(n, 4.0 * a / 6.0)
-        self.Mx_d[-1] = 2.0 * a / 6.0
+        self.Mx_d[nat] = 2.0 * a / 6.0
         self.Mx_o = a / 6.0
         # 1D matrices in y on rows 0..ny (natural at both ends).
         m = ny + 1
@@ -85,19 +102,21 @@ class StripOperator:
         # Modes of the pencil (Ax, Mx): Mx v_k = m_k W v_k, Ax v_k = ax_k W v_k with the
         # trapezoid weights W = diag(1, .., 1, 1/2), and Σᵢ Wᵢ sin²(θ_k i) = nx/2.
         k = np.arange(1, n + 1)
-        self.theta = (2 * k - 1) * np.pi / (2 * n)
+        if ends == "DD":
+            self.theta = k * np.pi / nx
+        else:
+            self.theta = (2 * k - 1) * np.pi / (2 * nx)
         ct = np.cos(self.theta)
         self.m_k = (a / 6.0) * (4.0 + 2.0 * ct)
         ax_k = (2.0 - 2.0 * ct) / a
         self.lam = ax_k / self.m_k
-        self.s = np.sqrt(2.0 / (n * self.m_k))
+        self.s = np.sqrt(2.0 / (nx * self.m_k))
         self.W = np.ones(n)
-        self.W[-1] = 0.5
+        self.W[nat] = 0.5
         self._alt = 0.5 * (-1.0) ** np.arange(n)
         self._dense = n <= DENSE_TRANSFORM_MAX
         if self._dense:
-            i = np.arange(1, n + 1)
-            self._Sig = np.sin(np.outer(i, self.theta))  # Σ[i, k]
+            self._Sig = np.sin(np.outer(self._sine_index(), self.theta))  # Σ[i, k]
         # Interior blocks T_k (rows j = 1..ny): diagonal (nx, ny) and off-diagonal (nx,).
         E1, E6 = self.E1, self.E6
         lam = self.lam[:, None]
@@ -125,16 +144,28 @@ class StripOperator:
         self._absK_norm = None
 
     # ----------------------------------------------------------------- transforms
+    def _sine_index(self):
+        """The argument i of sin(θ_k i) at each free node: the node itself, or its
+        distance nx − i from the clamp for "ND" (the mirror image of "DN")."""
+        return self.cells - self.nodes if self.ends == "ND" else self.nodes
+
     def sig(self, y):
         """Σ y with Σ[i, k] = sin(θ_k i), along axis 0."""
         if self._dense:
             return self._Sig @ y
-        return 0.5 * sfft.dst(y, type=2, axis=0, workers=-1)
+        if self.ends == "DD":
+            return 0.5 * sfft.dst(y, type=1, axis=0, workers=-1)
+        out = 0.5 * sfft.dst(y, type=2, axis=0, workers=-1)
+        return out[::-1] if self.ends == "ND" else out
 
     def sigT(self, f):
         """Σᵀ f along axis 0."""
         if self._dense:
             return self._Sig.T @ f
+        if self.ends == "DD":  # Σ is symmetric
+            return 0.5 * sfft.dst(f, type=1, axis=0, workers=-1)
+        if self.ends == "ND":
+            f = f[::-1]
         out = 0.5 * sfft.dst(f, type=3, axis=0, workers=-1)
         if f.ndim == 1:
             out += self._alt * f[-1]
@@ -166,8 +197,33 @@ class StripOperator:
         W = self.W if y.ndim == 1 else self.W[:, None]
         return W * self.sig(mw * y)
 
+    def _embed(self, v):
+        """v on the free nodes → on all nodes 0..nx (zero at the fixed ends), axis 0."""
+        full = np.zeros((self.cells + 1,) + v.shape[1:])
+        full[self.nodes] = v
+        return full
+
+    def _B_general(self, w, transpose=False, absolute=False):
+        """Bx w, Bxᵀ w or |Bx| w along axis 0 for any ends: the full-line
+        (Bx w)_i = (w_{i+1} − w_{i−1})/2 with the end rows (w_1 − w_0)/2 and
+        (w_nx − w_{nx−1})/2, restricted to the free nodes."""
+        f = self._embed(w)
+        y = np.zeros_like(f)
+        sign = 1.0 if absolute else -1.0
+        if transpose:
+            y[1:] += 0.5 * f[:-1]
+            y[:-1] += sign * 0.5 * f[1:]
+        else:
+            y[:-1] += 0.5 * f[1:]
+            y[1:] += sign * 0.5 * f[:-1]
+        y[0] += sign * 0.5 * f[0]
+        y[-1] += 0.5 * f[-1]
+        return y[self.nodes]
+
     def Bx(self, w):
         """Bx w with Bx[i, m] = ∫ φ_i φ_m' dx (nodes 1..nx, w_0 = 0)."""
+        if self.ends != "DN":
+            return self._B_general(w)
         y = np.zeros_like(w)
         y[:-1] += 0.5 * w[1:]
         y[1:] -= 0.5 * w[:-1]
@@ -176,6 +232,8 @@ class StripOperator:
 
     def BxT(self, v):
         """Bxᵀ v."""
+        if self.ends != "DN":
+            return self._B_general(v, transpose=True)
         y = np.zeros_like(v)
         y[1:] += 0.5 * v[:-1]
         y[:-1] -= 0.5 * v[1:]
@@ -245,7 +303,7 @@ class StripOperator:
         """An upper bound of ‖K_ii⁻¹ K_ic d_c‖₂ in O(nx log nx) (Σ is W-orthogonal)."""
         al, be = self.contact_modal(d_c)
         q = self.s**2 * (al * al * self._z11 + 2 * al * be * self._z1n + be * be * self._znn)
-        return float(np.sqrt(self.nx * max(q.sum(), 0.0)))
+        return float(np.sqrt(self.cells * max(q.sum(), 0.0)))
 
     # ---------------------------------------------------------- Schur complement
     def S_matvec(self, d_c):
@@ -266,8 +324,11 @@ class StripOperator:
         if getattr(self, "_SigT_rows", None) is None:
             # Row i of the result is Σ applied to γ ⊙ Σ[i, :]; transforms along the
             # contiguous axis are the fast ones.
-            self._SigT_rows = np.sin(np.outer(np.arange(1, self.nx + 1), self.theta))
-        return 0.5 * sfft.dst(self._SigT_rows * gamma[None, :], type=2, axis=1, workers=-1)
+            self._SigT_rows = np.sin(np.outer(self._sine_index(), self.theta))
+        if self.ends == "DD":
+            return 0.5 * sfft.dst(self._SigT_rows * gamma[None, :], type=1, axis=1, workers=-1)
+        out = 0.5 * sfft.dst(self._SigT_rows * gamma[None, :], type=2, axis=1, workers=-1)
+        return out[:, ::-1] if self.ends == "ND" else out
 
     def schur_dense(self) -> np.ndarray:
         """S as a dense (2nx, 2nx) array, order [u_bottom (nodes 1..nx), w (1..nx)]."""
@@ -298,6 +359,8 @@ class StripOperator:
 
     def _Bx_dense(self):
         n = self.nx
+        if self.ends != "DN":
+            return self._B_general(np.eye(n))
         B = np.zeros((n, n))
         idx = np.arange(n - 1)
         B[idx, idx + 1] = 0.5
@@ -307,6 +370,8 @@ class StripOperator:
 
     def _right_Bx(self, G):
         """G Bx for a dense G (columns combine as Bx's columns)."""
+        if self.ends != "DN":
+            return self._B_general(G.T, transpose=True).T
         # (G Bx)[:, m] = Σ_i G[:, i] Bx[i, m]: Bx[m−1, m] = 1/2, Bx[m+1, m] = −1/2, Bx[n−1, n−1] += 1/2.
         out = np.zeros_like(G)
         out[:, 1:] += 0.5 * G[:, :-1]
@@ -363,6 +428,8 @@ class StripOperator:
         return np.concatenate([out.ravel(), Kw])
 
     def _absBx(self, w):
+        if self.ends != "DN":
+            return self._B_general(w, absolute=True)
         y = np.zeros_like(w)
         y[:-1] += 0.5 * w[1:]
         y[1:] += 0.5 * w[:-1]
@@ -370,6 +437,8 @@ class StripOperator:
         return y
 
     def _absBxT(self, v):
+        if self.ends != "DN":
+            return self._B_general(v, absolute=True)
         y = np.zeros_like(v)
         y[1:] += 0.5 * v[:-1]
         y[:-1] += 0.5 * v[1:]

@@ -6,7 +6,8 @@ Degrees of freedom, one source of truth for the whole package:
   thickness from the bottom fibre y = −h; global index ``j * (nx + 1) + i``.
 * w (vertical, m) at every line node i = 0..nx; global index ``n_u + i``.
 
-The clamp (paper (2.3)) removes u(0, y_j) for all j and w_0.
+The supports (``problem.Supports``) remove DOFs at the ends x = 0 and x = L: a clamped
+end (paper (2.3)) u(x_end, y_j) for all j and w there, a simple end w only.
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from functools import cached_property
 
 import numpy as np
 
-from ..problem import Geometry, Mesh
+from ..problem import Geometry, Mesh, Supports
 
 
 @dataclass(frozen=True)
@@ -25,6 +26,7 @@ class Grid:
 
     geometry: Geometry
     mesh: Mesh
+    supports: Supports = Supports()
 
     @property
     def nx(self) -> int:
@@ -93,10 +95,32 @@ class Grid:
             axis=1,
         )
 
+    def _end_nodes(self, kind: str) -> list[int]:
+        """The end line nodes (0 and/or nx) whose support is ``kind``."""
+        ends = ((0, self.supports.left), (self.nx, self.supports.right))
+        return [i for i, k in ends if k == kind]
+
     @cached_property
     def clamped_dofs(self) -> np.ndarray:
-        """u(0, y_j) for all j and w_0 (paper (2.3))."""
-        return np.concatenate([self.u_dof(0, np.arange(self.ny + 1)), [self.w_dof(0)]])
+        """The DOFs the supports fix: u(x_end, y_j) for all j and w at a clamped end
+        (paper (2.3)), w at a simple end."""
+        rows = np.arange(self.ny + 1)
+        clamped = self._end_nodes("clamped")
+        parts = [self.u_dof(i, rows) for i in clamped]
+        parts.append(self.w_dof(np.array(sorted(clamped + self._end_nodes("simple")), dtype=int)))
+        return np.concatenate(parts)
+
+    @cached_property
+    def u_line_nodes(self) -> np.ndarray:
+        """Line nodes whose u is free (not at a clamped end), increasing."""
+        return np.setdiff1d(np.arange(self.nx + 1), self._end_nodes("clamped"))
+
+    @cached_property
+    def contact_nodes(self) -> np.ndarray:
+        """Line nodes whose vertical DOF is free: the nodes that can touch, increasing
+        (at a clamped or simple end the support carries the load)."""
+        return np.setdiff1d(np.arange(self.nx + 1),
+                            self._end_nodes("clamped") + self._end_nodes("simple"))
 
     @cached_property
     def free_dofs(self) -> np.ndarray:

@@ -70,11 +70,13 @@ def model_for(problem: Problem):
     return MODELS[problem.model.kind]
 
 
-def bottom_u_diagonal(Ke: np.ndarray, n_nodes: int) -> np.ndarray:
-    """K's diagonal at the bottom u DOFs of nodes 1..nx without assembling K: each node
-    is the lower-right corner (local 2) of one bottom element and the lower-left corner
-    (local 1) of the next, except the free end.  Local u1, u2 are DOFs 0, 1 in both
-    models."""
-    k = np.full(n_nodes, Ke[1, 1] + Ke[0, 0])
-    k[-1] = Ke[1, 1]
+def bottom_u_diagonal(Ke: np.ndarray, nodes: np.ndarray, nx: int) -> np.ndarray:
+    """K's diagonal at the bottom u DOFs of the line nodes ``nodes`` without assembling
+    K: each node is the lower-right corner (local 2) of the bottom element on its left
+    and the lower-left corner (local 1) of the one on its right; the end nodes 0 and nx
+    have one of them only.  Local u1, u2 are DOFs 0, 1 in both models."""
+    nodes = np.asarray(nodes)
+    k = np.full(nodes.size, Ke[1, 1] + Ke[0, 0])
+    k[nodes == nx] = Ke[1, 1]
+    k[nodes == 0] = Ke[0, 0]
     return k

@@ -97,9 +97,14 @@ class PlaneStrainGrid(Grid):
 
     @cached_property
     def clamped_dofs(self) -> np.ndarray:
-        """u and v at x = 0, every j."""
-        col = self.u_dof(0, np.arange(self.ny + 1))
-        return np.concatenate([col, col + self.n_u])
+        """u and v on the whole section of a clamped end; v on the whole section of a
+        simple end (the bar's w, one value per section, is fixed there; u stays free, so
+        the section may rotate and warp)."""
+        rows = np.arange(self.ny + 1)
+        clamped = [self.u_dof(i, rows) for i in self._end_nodes("clamped")]
+        fixed_v = [self.v_dof(i, rows) for i in self._end_nodes("clamped")
+                   + self._end_nodes("simple")]
+        return np.concatenate(clamped + fixed_v)
 
     @cached_property
     def top_vertical_dofs(self) -> np.ndarray:

@@ -36,6 +36,7 @@ from .checksums import (DIGEST_ATTR, RUN_ROOT_ATTRS, group_values, seal, typed, 
 from ..fem.grid import Grid
 from ..problem import (Contact, Friction, Geometry, Load, Material, Mesh, Model, Obstacle,
                       Problem, SolverOptions, TimeGrid)
+from ..problem import Supports
 from ..results import Result, StepRecord, atomic_write_text, temp_file
 
 FORMAT = "barcontact-results"
@@ -46,7 +47,8 @@ XDMF_NAME = "results.xdmf"
 
 _SECTIONS = {"geometry": Geometry, "material": Material, "mesh": Mesh, "load": Load,
              "obstacle": Obstacle, "contact": Contact, "friction": Friction,
-             "time": TimeGrid, "solver": SolverOptions, "model": Model}
+             "time": TimeGrid, "solver": SolverOptions, "model": Model,
+             "supports": Supports}
 _UNSTORABLE = ("body_x", "body_y")  # callables: not stored (see problem_to_dict)
 
 
@@ -82,6 +84,10 @@ def problem_to_dict(problem: Problem) -> dict:
                 continue
             vals[f.name] = v
         out[sec] = json.loads(json.dumps(vals))  # tuples -> lists
+    if problem.supports == Supports():
+        # Left out at its default, so that files of the default supports stay byte for
+        # byte those of before the field existed (and readable by those versions).
+        del out["supports"]
     return out
 
 

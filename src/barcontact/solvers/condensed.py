@@ -32,6 +32,7 @@ import scipy.linalg as sla
 from .blas import single_blas_thread
 from ..contact.laws import friction_projection, normal_pressure
 from ..fem.fastdiag import StripOperator
+from ..fem.supports import fast_ends
 from .linalg import LinearSolverError
 from .newton import EPS, ROUNDING, ContactLine, NewtonReport, StepSolver
 
@@ -405,7 +406,7 @@ class FastPath:
         nx, ny = grid.nx, grid.ny
         self.shared = shared if shared is not None else FastShared.build(disc)
         self.op = self.shared.op
-        n = nx
+        n = self.op.nx  # free line nodes: nx, or nx − 1 with both ends clamped
         ln = disc.line
         # The free-DOF layout the operator assumes (Grid.free_dofs order).
         if not (np.array_equal(ln.uf, np.arange(n))
@@ -539,7 +540,7 @@ class FastShared:
 
     @staticmethod
     def key_of(problem) -> tuple:
-        return (problem.geometry, problem.material, problem.mesh)
+        return (problem.geometry, problem.material, problem.mesh, problem.supports)
 
     @classmethod
     def build(cls, disc) -> "FastShared":
@@ -548,7 +549,8 @@ class FastShared:
         small = 2 * disc.grid.nx <= SMALL_DENSE
         with single_blas_thread() if small else _nothing():
             op = StripOperator(grid.nx, grid.ny, grid.a, grid.b,
-                               disc.problem.geometry.half_thickness, mat.E1, mat.E6)
+                               disc.problem.geometry.half_thickness, mat.E1, mat.E6,
+                               fast_ends(disc.problem.supports))
             S = op.schur_dense()
         return cls(op=op, S=S, schur_time_s=time.perf_counter() - t0,
                    key=cls.key_of(disc.problem))
