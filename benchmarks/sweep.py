@@ -1,4 +1,4 @@
-"""Benchmark of ``barcontact sweep`` (issue 7): a 48-run sweep on the paper mesh.
+"""Benchmark of ``barcontact sweep`` (docs/sweeps.md): a 48-run sweep on the paper mesh.
 
     python benchmarks/sweep.py [--config examples/paper-planar-friction.toml]
                                [--workers 1,2] [--heavy KEY=VALUE ...] [--quick]
@@ -62,11 +62,11 @@ def variant_config(config: Path, work: Path, name: str, values: dict) -> Path:
     """The base config with values set (a new TOML file), or config itself."""
     if not values:
         return config
-    from barcontact.config import read_toml
-    from barcontact.apps.sweep import merged_config, toml_text
+    from barcontact.apps.sweep import merged_config
+    from barcontact.config import read_toml, to_toml
 
     path = work / f"{name}.toml"
-    path.write_text(toml_text(merged_config(read_toml(config), values)))
+    path.write_text(to_toml(merged_config(read_toml(config), values)))
     return path
 
 
@@ -182,7 +182,7 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="32 x 4 mesh, for a smoke test")
     ap.add_argument("--markdown", type=Path, help="append the ## Sweeps section to FILE")
     args = ap.parse_args()
-    from barcontact.apps.sweep import parse_value
+    from barcontact.config import parse_value
 
     counts = [int(w) for w in args.workers.split(",")]
     plan = [(w, False) for w in counts]

@@ -161,7 +161,7 @@ def test_plot_replaces_a_symlink_instead_of_writing_through_it(tmp_path):
 
 
 def test_sigterm_during_a_sweep_exits_143_and_names_resume(tmp_path, monkeypatch):
-    import barcontact.apps.sweep as sw
+    import barcontact.apps.sweep.engines as sw
     from barcontact.cli import Interrupted
 
     real, solved = sw.solve_runs, []

@@ -1,4 +1,4 @@
-"""`barcontact sweep` (issue 7): run lists, validation, the serial and Dask engines,
+"""`barcontact sweep` (docs/sweeps.md): run lists, validation, the serial and Dask engines,
 resume, failures, and equality with separate `barcontact run` calls.
 
 The cluster tests start real dask.distributed processes on localhost: a LocalCluster of 2
@@ -22,6 +22,8 @@ import numpy as np
 import pytest
 
 from barcontact.apps import sweep as sw
+from barcontact.apps.sweep import engines
+from barcontact.cli.sweep import Progress
 from barcontact.config import ConfigError, parse_config
 
 TINY = """\
@@ -175,13 +177,13 @@ def test_chunks_group_by_mesh_and_problem_diff(tmp_path):
 
 def test_progress_bar_draws_runs_done_of_total():
     buf = io.StringIO()
-    bar = sw.Progress(4, 1, enabled=True, stream=buf)
+    bar = Progress(4, 1, enabled=True, stream=buf)
     bar.advance(2, failed=1)
     bar.close()
     text = buf.getvalue()
     assert "1/4 runs" in text and "3/4 runs, 1 failed" in text and text.endswith("\n")
     quiet = io.StringIO()
-    sw.Progress(4, enabled=False, stream=quiet).advance()
+    Progress(4, enabled=False, stream=quiet).advance()
     assert quiet.getvalue() == ""
 
 
@@ -256,21 +258,19 @@ def test_without_dask_a_clear_message_and_serial_still_works(tmp_path, monkeypat
 
 # ------------------------------------------------------------------ failures, resume
 def test_failed_runs_are_recorded_and_the_others_go_on(tmp_path, monkeypatch):
-    import barcontact
-
-    real = barcontact.solve
+    real = engines.solve_one
 
     def solve(problem, on_step=None):
         if problem.contact.stiffness == 50.0:
             raise RuntimeError("boom")
         return real(problem, on_step=on_step)
 
-    def solve_many(problem, overrides):
+    def solve_many(problems, on_result=None):
         raise RuntimeError("solve_many broke")
 
-    monkeypatch.setattr(barcontact, "solve", solve)
-    # a chunk whose solve_many raises is solved run by run: only the bad run fails
-    monkeypatch.setattr(barcontact, "solve_many", solve_many, raising=False)
+    monkeypatch.setattr(engines, "solve_one", solve)
+    # a chunk whose solve_each raises is solved run by run: only the bad run fails
+    monkeypatch.setattr(engines, "solve_each", solve_many)
     cfg = tiny_config(tmp_path, "\n[solver]\nbisection_depth = 0\n")
     out = tmp_path / "out"
     rc, stdout, err = run_cli("sweep", cfg, "-o", out, "--workers", "1",
@@ -303,7 +303,7 @@ def test_resume_reruns_only_missing_or_failed_runs(tmp_path, monkeypatch):
         solved.extend(p.contact.stiffness for p in problems)
         return real(problems, on_result)
 
-    monkeypatch.setattr(sw, "solve_runs", interrupted)
+    monkeypatch.setattr(engines, "solve_runs", interrupted)
     rc, _, err = run_cli(*args)
     assert rc == 130
     rows = read_rows(out / "sweep.csv")
@@ -320,7 +320,7 @@ def test_resume_reruns_only_missing_or_failed_runs(tmp_path, monkeypatch):
         solved.extend(p.contact.stiffness for p in problems)
         return real(problems, on_result)
 
-    monkeypatch.setattr(sw, "solve_runs", recording)
+    monkeypatch.setattr(engines, "solve_runs", recording)
     # without --resume the existing OUTDIR is refused
     assert run_cli(*args)[0] == 2
     rc, _, err = run_cli(*args, "--resume")
@@ -331,7 +331,7 @@ def test_resume_reruns_only_missing_or_failed_runs(tmp_path, monkeypatch):
     assert [r["run_id"] for r in rows] == ["000", "001", "002", "003", "004"]
     assert all(r["status"] == "ok" for r in rows)
     # a resumed sweep has the same rows as an uninterrupted one (except the timings)
-    monkeypatch.setattr(sw, "solve_runs", real)
+    monkeypatch.setattr(engines, "solve_runs", real)
     fresh = tmp_path / "fresh"
     assert run_cli(*args[:3], fresh, *args[4:])[0] == 0
     strip = [{k: v for k, v in r.items() if k != "solve_time_s"} for r in rows]
@@ -339,7 +339,7 @@ def test_resume_reruns_only_missing_or_failed_runs(tmp_path, monkeypatch):
                      for r in read_rows(fresh / "sweep.csv")]
     # a complete sweep resumes to nothing; a changed sweep is refused
     solved.clear()
-    monkeypatch.setattr(sw, "solve_runs", recording)
+    monkeypatch.setattr(engines, "solve_runs", recording)
     assert run_cli(*args, "--resume")[0] == 0 and solved == []
     rc, _, err = run_cli(*args[:-1], "contact.stiffness=10,20", "--resume")
     assert rc == 2 and "different sweep" in err
@@ -375,7 +375,7 @@ def test_local_cluster_two_workers_equals_separate_runs(tmp_path, monkeypatch):
 
 def kill_worker_on_run_002(items, *args):
     """A sweep task that kills its worker process when it gets run 002."""
-    from barcontact.apps.sweep import solve_chunk
+    from barcontact.apps.sweep.engines import solve_chunk
 
     if any(item[0] == "002" for item in items):
         os._exit(1)
@@ -384,7 +384,7 @@ def kill_worker_on_run_002(items, *args):
 
 def kill_worker_after_writing_run_002(items, *args):
     """A sweep task that writes run 002's files, then kills its worker process."""
-    from barcontact.apps.sweep import solve_chunk
+    from barcontact.apps.sweep.engines import solve_chunk
 
     out = solve_chunk(items, *args)
     if any(item[0] == "002" for item in items):
@@ -398,7 +398,7 @@ def test_a_killed_worker_loses_no_finished_run(tmp_path, monkeypatch, when):
     import dask
 
     killer = kill_worker_on_run_002 if when == "before" else kill_worker_after_writing_run_002
-    monkeypatch.setattr(sw, "solve_chunk", killer)
+    monkeypatch.setattr(engines, "solve_chunk", killer)
     cfg = tiny_config(tmp_path)
     out = tmp_path / "out"
     args = ("sweep", cfg, "-o", out, "-q", "--chunk-size", "1",
@@ -422,7 +422,7 @@ def test_a_killed_worker_loses_no_finished_run(tmp_path, monkeypatch, when):
     monkeypatch.undo()
     solved = []
     real = sw.solve_runs
-    monkeypatch.setattr(sw, "solve_runs",
+    monkeypatch.setattr(engines, "solve_runs",
                         lambda ps, on_result=None:
                         solved.extend(p.contact.stiffness for p in ps) or real(ps, on_result))
     rc, _, err = run_cli(*args, "--workers", "1", "--resume")

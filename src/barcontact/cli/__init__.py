@@ -77,7 +77,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 #: Modules that add their own subcommand; each defines ``register(subparsers)``.
-_COMMAND_MODULES = ("barcontact.cli.paper", "barcontact.cli.plot", "barcontact.apps.sweep",
+_COMMAND_MODULES = ("barcontact.cli.paper", "barcontact.cli.plot", "barcontact.cli.sweep",
                     "barcontact.apps.studies")
 
 

@@ -1,0 +1,80 @@
+"""OUTDIR/runs/<id>/: a run's files, written as ``barcontact run`` writes them, and read
+back to decide what ``--resume`` must run again."""
+
+from __future__ import annotations
+
+import csv
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+
+from ...problem import Problem
+from ...results import atomic_write_text
+from .table import metrics
+
+
+def write_run_files(result, run_dir: Path, config_text: str | None = None) -> None:
+    """Write a run's directory as ``barcontact run`` writes its OUTDIR.
+
+    Parameters
+    ----------
+    result : Result
+        The solved run.
+    run_dir : Path
+        OUTDIR/runs/<id>; replaced if it exists.
+    config_text : str, optional
+        The run's merged config, stored in results.h5 and as config.toml, so that
+        ``barcontact run runs/<id>/config.toml`` repeats the run.
+
+    Returns
+    -------
+    None
+        contact.csv, results.h5 and results.xdmf are written, then summary.json last:
+        its presence marks the run directory complete.
+    """
+    from ...io.hdf5 import write_outputs
+
+    if run_dir.exists():
+        shutil.rmtree(run_dir)
+    run_dir.mkdir(parents=True)
+    if config_text is not None:
+        atomic_write_text(run_dir / "config.toml", config_text)
+    write_outputs(result, run_dir, config_text)
+
+
+def write_error(run_dir: Path, message: str, tb: str | None) -> None:
+    """A run that raised leaves runs/<id>/error.txt (the message, then the traceback)
+    and no summary.json."""
+    if run_dir.exists():
+        shutil.rmtree(run_dir)
+    run_dir.mkdir(parents=True)
+    atomic_write_text(run_dir / "error.txt", message + "\n" + (tb or ""))
+
+
+def read_run_dir(run_dir: Path, problem: Problem) -> dict | None:
+    """The sweep.csv metrics of a run from its files (summary.json, and contact.csv for
+    the contact force), or None when summary.json is missing or unreadable."""
+    try:
+        summary = json.loads((run_dir / "summary.json").read_text())
+    except (OSError, ValueError):
+        return None
+    if not isinstance(summary, dict):
+        return None
+    pressure = None
+    try:
+        with open(run_dir / "contact.csv", newline="") as fh:
+            pressure = np.array([float(r["pressure"]) for r in csv.DictReader(fh)])
+    except (OSError, KeyError, ValueError):
+        pressure = None
+    return metrics(summary, pressure, problem)
+
+
+def is_complete(run_dir: Path) -> bool:
+    """True when the run's summary.json exists and says converged (``--resume`` skips
+    it); a failed, unfinished or missing run is not complete."""
+    try:
+        return json.loads((run_dir / "summary.json").read_text()).get("converged") is True
+    except (OSError, ValueError, AttributeError):
+        return False
