@@ -1,4 +1,4 @@
-"""The model-validity study: bar model against plane strain (issue 6, item 4)."""
+"""The model-validity study: bar model against plane strain (docs/model-validity.md)."""
 
 import csv
 import subprocess

@@ -15,17 +15,22 @@ from __future__ import annotations
 import csv
 import io
 import math
-import sys
 import time
 from dataclasses import replace
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
-from ..contact.laws import SEPARATED, SLIP, STICK, law_weights
+from ..contact.laws import SEPARATED, SLIP, STICK
 from ..fem.grid import Grid
-from ..problem import Contact, Friction, Geometry, Load, Mesh, Model, Obstacle, Problem
+from ..problem import (Contact, Friction, Geometry, Load, Mesh, Model, Obstacle, Problem,
+                       TimeGrid)
 from ..results import atomic_write_text, save_figure
+from ..stepping import run
+
+# The module docstring's paragraphs after the first are printed into model-validity.md:
+# changing them changes the report.
 
 H0, NY0 = 0.05, 24
 RATIOS = (0.2, 0.1, 0.05, 0.02, 0.01)
@@ -60,18 +65,31 @@ def scenario(h_over_l: float, obstacle: str, mu: float, kind: str, nx: int = 128
 
 
 def metrics(result) -> dict:
-    """The compared quantities at the final step of a Result."""
+    """The compared quantities at the final step of a Result.
+
+    Parameters
+    ----------
+    result : Result
+        A converged run of either model.
+
+    Returns
+    -------
+    dict
+        ``tip_deflection`` w(L) (m), ``contact_extent`` (m, the trapezoid length of the
+        nodes not separated), ``max_pressure`` (Pa), ``contact_force`` and
+        ``friction_force`` (Σ c_i p_i and Σ c_i ξ_i, N/m per unit depth), the final
+        ``status`` array and the counts ``n_stick``, ``n_slip``.
+    """
     p = result.problem
     grid = Grid(p.geometry, p.mesh)
-    c = law_weights(grid, p.contact.law)
     pr, xi, st = result.pressure[-1], result.traction[-1], result.status[-1]
     contact = st != SEPARATED
     return {
         "tip_deflection": float(result.w[-1][-1]),
         "contact_extent": float(np.sum(grid.line_weights[contact])),
         "max_pressure": float(pr.max()),
-        "contact_force": float(np.sum(c * pr)),
-        "friction_force": float(np.sum(c * xi)),
+        "contact_force": float(result.contact_force()[-1]),
+        "friction_force": float(np.sum(result.law_weights() * xi)),
         "status": st,
         "n_stick": int(np.sum(st == STICK)),
         "n_slip": int(np.sum(st == SLIP)),
@@ -79,10 +97,26 @@ def metrics(result) -> dict:
 
 
 def compare(bar: dict, ps: dict, mu: float) -> dict:
-    """Relative differences |bar − ps| / |ps|.  The friction force is a sum of tractions
-    of both signs that can nearly cancel, so its difference is relative to the Coulomb
-    capacity μ × (total contact force) of the plane-strain run instead; the partition is
-    the fraction of contact nodes whose status differs."""
+    """Relative differences |bar − ps| / |ps| of the :func:`metrics` of both models.
+
+    The friction force is a sum of tractions of both signs that can nearly cancel, so
+    its difference is relative to the Coulomb capacity μ × (total contact force) of the
+    plane-strain run instead; the partition (``stick_fraction``) is the fraction of
+    contact nodes whose status differs.
+
+    Parameters
+    ----------
+    bar, ps : dict
+        :func:`metrics` of the bar and of the plane-strain run.
+    mu : float
+        The friction coefficient of both (dimensionless).
+
+    Returns
+    -------
+    dict
+        Quantity → relative difference (dimensionless; inf where the reference is 0
+        and the values differ).
+    """
     out = {}
     for q in QUANTITIES[:-1]:
         ref = abs(ps[q]) if q != "friction_force" else mu * abs(ps["contact_force"])
@@ -102,29 +136,84 @@ def _slope(x, y) -> float:
     return float(np.polyfit(np.log(x[ok]), np.log(y[ok]), 1)[0])
 
 
-def run_study(outdir: Path, quiet: bool = False, ratios=RATIOS, nx: int = 128) -> dict:
-    """Solve every pair, write model-validity.csv / .md / .png in outdir; returns rows."""
-    from .. import solve
+def cases(ratios=RATIOS) -> list[tuple[float, str, float]]:
+    """The (h/L, obstacle, μ) of every case pair, in the order of the report."""
+    return [(r, o, mu) for o in ("planar", "circular") for mu in MUS for r in ratios]
 
+
+def solve_case(h_over_l: float, obstacle: str, mu: float, nx: int = 128) -> dict:
+    """Solve one case in both models and compare them.
+
+    Parameters
+    ----------
+    h_over_l : float
+        Thickness ratio h/L (L = 1 m).
+    obstacle : str
+        "planar" or "circular".
+    mu : float
+        Friction coefficient.
+    nx : int
+        Elements along the bar.
+
+    Returns
+    -------
+    dict
+        One row of model-validity.csv: the case, both models' quantities (``bar_*``,
+        ``ps_*``), their stick/slip counts and the relative differences (``rel_*``).
+        A run that does not converge raises RuntimeError.
+    """
+    res = {kind: run(scenario(h_over_l, obstacle, mu, kind, nx))
+           for kind in ("bar", "plane-strain")}
+    for kind, rr in res.items():
+        if not rr.converged:
+            raise RuntimeError(f"h/L={h_over_l} {obstacle} mu={mu} {kind}: {rr.message}")
+    mb, mp = metrics(res["bar"]), metrics(res["plane-strain"])
+    return {"h_over_L": h_over_l, "obstacle": obstacle, "mu": mu,
+            **{f"bar_{q}": mb[q] for q in QUANTITIES[:-1]},
+            **{f"ps_{q}": mp[q] for q in QUANTITIES[:-1]},
+            "bar_stick": mb["n_stick"], "bar_slip": mb["n_slip"],
+            "ps_stick": mp["n_stick"], "ps_slip": mp["n_slip"],
+            **{f"rel_{q}": v for q, v in compare(mb, mp, mu).items()}}
+
+
+def run_study(outdir: Path, ratios=RATIOS, nx: int = 128, *,
+              on_case: Callable[[int, int, tuple], None] | None = None) -> dict:
+    """Run the model-validity study and write model-validity.csv / .md / .png.
+
+    Parameters
+    ----------
+    outdir : Path
+        Where the three files go (created if missing; the CLI prepares it first).
+    ratios : sequence of float
+        The thickness ratios h/L.
+    nx : int
+        Elements along the bar.
+    on_case : callable, optional
+        Receives (k, number of cases, (h/L, obstacle, μ)) after case k (from 1) is done.
+
+    Returns
+    -------
+    dict
+        ``rows`` (the CSV rows, see :func:`solve_case`), ``wall`` (seconds spent
+        solving) and ``free`` (:func:`free_bending`).
+    """
     rows = []
-    cases = [(r, o, mu) for o in ("planar", "circular") for mu in MUS for r in ratios]
+    todo = cases(ratios)
     t0 = time.perf_counter()
-    for k, (r, o, mu) in enumerate(cases, 1):
-        res = {kind: solve(scenario(r, o, mu, kind, nx)) for kind in ("bar", "plane-strain")}
-        for kind, rr in res.items():
-            if not rr.converged:
-                raise RuntimeError(f"h/L={r} {o} mu={mu} {kind}: {rr.message}")
-        mb, mp = metrics(res["bar"]), metrics(res["plane-strain"])
-        rows.append({"h_over_L": r, "obstacle": o, "mu": mu,
-                     **{f"bar_{q}": mb[q] for q in QUANTITIES[:-1]},
-                     **{f"ps_{q}": mp[q] for q in QUANTITIES[:-1]},
-                     "bar_stick": mb["n_stick"], "bar_slip": mb["n_slip"],
-                     "ps_stick": mp["n_stick"], "ps_slip": mp["n_slip"],
-                     **{f"rel_{q}": v for q, v in compare(mb, mp, mu).items()}})
-        if not quiet:
-            print(f"[{k}/{len(cases)}] h/L={r:g} {o} mu={mu:g}", file=sys.stderr, flush=True)
+    for k, case in enumerate(todo, 1):
+        rows.append(solve_case(*case, nx))
+        if on_case is not None:
+            on_case(k, len(todo), case)
     free = free_bending(ratios, nx)
     wall = time.perf_counter() - t0
+    write_study(outdir, rows, wall, nx, free)
+    return {"rows": rows, "wall": wall, "free": free}
+
+
+def write_study(outdir: Path, rows: list[dict], wall: float, nx: int,
+                free: list[dict]) -> None:
+    """Write model-validity.csv, .png and .md (each atomically) into ``outdir``;
+    ``wall`` (s) and ``nx`` are quoted in the report."""
     outdir.mkdir(parents=True, exist_ok=True)
     buf = io.StringIO()
     wr = csv.DictWriter(buf, fieldnames=list(rows[0]))
@@ -133,7 +222,6 @@ def run_study(outdir: Path, quiet: bool = False, ratios=RATIOS, nx: int = 128) -
     atomic_write_text(outdir / "model-validity.csv", buf.getvalue())
     _plot(rows, outdir / "model-validity.png")
     atomic_write_text(outdir / "model-validity.md", _report(rows, wall, nx, free))
-    return {"rows": rows, "wall": wall, "free": free}
 
 
 def free_bending(ratios, nx: int = 128) -> list[dict]:
@@ -141,10 +229,21 @@ def free_bending(ratios, nx: int = 128) -> list[dict]:
 
     In thin-beam bending σ_yy ≈ 0, so plane strain bends with E' = E/(1 − ν²); the bar
     model forbids ε_yy (w does not depend on y) and bends with E1 = λ + 2δ.  The ratio
-    of deflections should tend to E'/E1 = (1 − 2ν)/(1 − ν)² as h/L → 0."""
-    from .. import solve
-    from ..problem import TimeGrid
+    of deflections should tend to E'/E1 = (1 − 2ν)/(1 − ν)² as h/L → 0.
 
+    Parameters
+    ----------
+    ratios : sequence of float
+        The thickness ratios h/L.
+    nx : int
+        Elements along the bar (the "fine" bar has 4 nx).
+
+    Returns
+    -------
+    list of dict
+        Per ratio: ``h_over_L``, the tips ``bar``, ``plane_strain``, ``bar_fine`` (m)
+        and the ratios ``ratio`` = bar / plane strain, ``ratio_fine``.
+    """
     out = []
     for r in ratios:
         tips = {}
@@ -153,7 +252,7 @@ def free_bending(ratios, nx: int = 128) -> list[dict]:
             p = p.replace(contact=Contact(stiffness=0.0, law="distributed"),
                           time=TimeGrid(final=1.0, steps=1),
                           load=replace(p.load, history="constant"))
-            tips[kind] = float(solve(p).w[-1][-1])
+            tips[kind] = float(run(p).w[-1][-1])
         out.append({"h_over_L": r, "bar": tips["bar"], "plane_strain": tips["plane-strain"],
                     "ratio": tips["bar"] / tips["plane-strain"],
                     "bar_fine": tips["bar-fine"],
@@ -171,59 +270,77 @@ def thresholds(rows, q, tol) -> float | None:
     return ok
 
 
-def _report(rows, wall, nx, free) -> str:
-    lines = [
+def _short(q: str) -> str:
+    return LABELS[q].split(" (")[0]
+
+
+def _head(rows, wall, nx) -> list[str]:
+    return [
         "# Where the bar model holds: bar against plane strain",
         "",
         "Produced by `barcontact study model-validity -o OUTDIR` "
-        f"({len(rows)} case pairs, {wall:.0f} s). " + __doc__.split("\n\n", 1)[1].replace("\n", " "),
+        f"({len(rows)} case pairs, {wall:.0f} s). "
+        + __doc__.split("\n\n", 1)[1].replace("\n", " "),
         "",
         "The plane-strain reference uses Q1 elements with Wilson–Taylor incompatible modes "
         "(QM6), which do not lock in bending (tests/test_planestrain.py). Its 'w' is the "
         "vertical displacement of the bottom fibre, where contact acts. The distributed "
         f"normal-compliance law is used for both; nx = {nx}.",
         "",
+    ]
+
+
+def _differences(rows) -> list[str]:
+    lines = [
         "## Relative differences |bar − plane strain| / |plane strain|",
         "",
         "(The friction force: relative to the Coulomb capacity μ × total contact force, "
         "since it is a sum of tractions of both signs; the stick/slip partition: the "
         "fraction of contact nodes whose status differs.)",
         "",
-        "| h/L | obstacle | μ | " + " | ".join(LABELS[q].split(" (")[0] for q in QUANTITIES) + " |",
+        "| h/L | obstacle | μ | " + " | ".join(_short(q) for q in QUANTITIES) + " |",
         "|---|---|---|" + "---|" * len(QUANTITIES),
     ]
     for r in rows:
         lines.append(f"| {r['h_over_L']:g} | {r['obstacle']} | {r['mu']:g} | "
                      + " | ".join(f"{r[f'rel_{q}']:.2%}" for q in QUANTITIES) + " |")
-    lines += ["", "## Trend: fitted exponent of the difference against h/L", "",
-              "| quantity | " + " | ".join(f"{o}, μ={mu:g}" for o in ("planar", "circular") for mu in MUS) + " |",
-              "|---|" + "---|" * 4]
+    return lines
+
+
+def _trend(rows) -> list[str]:
+    lines = ["", "## Trend: fitted exponent of the difference against h/L", "",
+             "| quantity | " + " | ".join(f"{o}, μ={mu:g}" for o in ("planar", "circular")
+                                          for mu in MUS) + " |",
+             "|---|" + "---|" * 4]
     for q in QUANTITIES:
         sl = []
         for o in ("planar", "circular"):
             for mu in MUS:
                 sel = [r for r in rows if r["obstacle"] == o and r["mu"] == mu]
                 sl.append(_slope([r["h_over_L"] for r in sel], [r[f"rel_{q}"] for r in sel]))
-        lines.append(f"| {LABELS[q].split(' (')[0]} | " + " | ".join(f"{s:.2f}" for s in sl) + " |")
+        lines.append(f"| {_short(q)} | " + " | ".join(f"{s:.2f}" for s in sl) + " |")
     lines += ["", "A slope p means the difference behaves like (h/L)^p over the range; it is "
               "fitted, not assumed.", "", "## Where the bar model is accurate", ""]
     for tol in (0.01, 0.05, 0.10):
         parts = []
         for q in QUANTITIES:
             t = thresholds(rows, q, tol)
-            parts.append(f"{LABELS[q].split(' (')[0]}: " + (f"h/L ≤ {t:g}" if t else "not at any tested h/L"))
+            parts.append(f"{_short(q)}: " + (f"h/L ≤ {t:g}" if t else "not at any tested h/L"))
         lines.append(f"- **within {tol:.0%}** (every obstacle and μ): " + "; ".join(parts) + ".")
-    nu = 0.3
-    lines += ["", "## Why the differences do not vanish as h/L → 0: free bending", "",
-              "The same bars without contact (one load step): tip deflection of the bar "
-              "model over that of plane strain. A thin plane-strain beam bends with "
-              "E' = E/(1 − ν²) because σ_yy ≈ 0; the bar model forbids ε_yy (w does not "
-              "depend on y) and bends with E1 = λ + 2δ, stiffer by E1/E' = (1 − ν)²/(1 − 2ν)."
-              f" For ν = {nu}: the expected thin-bar ratio is (1 − 2ν)/(1 − ν)² = "
-              f"{(1 - 2 * nu) / (1 - nu) ** 2:.4f}.", "",
-              "| h/L | bar tip (m) | plane-strain tip (m) | bar / plane strain | "
-              "bar with 4 × nx / plane strain |",
-              "|---|---|---|---|---|"]
+    return lines
+
+
+def _free_section(free, nu: float = 0.3) -> list[str]:
+    lines = ["", "## Why the differences do not vanish as h/L → 0: free bending", "",
+             "The same bars without contact (one load step): tip deflection of the bar "
+             "model over that of plane strain. A thin plane-strain beam bends with "
+             "E' = E/(1 − ν²) because σ_yy ≈ 0; the bar model forbids ε_yy (w does not "
+             "depend on y) and bends with E1 = λ + 2δ, stiffer by E1/E' = (1 − ν)²/(1 − 2ν)."
+             f" For ν = {nu}: the expected thin-bar ratio is (1 − 2ν)/(1 − ν)² = "
+             f"{(1 - 2 * nu) / (1 - nu) ** 2:.4f}.", "",
+             "| h/L | bar tip (m) | plane-strain tip (m) | bar / plane strain | "
+             "bar with 4 × nx / plane strain |",
+             "|---|---|---|---|---|"]
     for f in free:
         lines.append(f"| {f['h_over_L']:g} | {f['bar']:.6g} | {f['plane_strain']:.6g} | "
                      f"{f['ratio']:.4f} | {f['ratio_fine']:.4f} |")
@@ -231,6 +348,12 @@ def _report(rows, wall, nx, free) -> str:
               "stiffening (its shear term locks when the elements are long compared with "
               "the thickness, docs/element.md): that part is discretisation error of the "
               "bar model, not model error."]
+    return lines
+
+
+def _report(rows, wall, nx, free) -> str:
+    """model-validity.md."""
+    lines = [*_head(rows, wall, nx), *_differences(rows), *_trend(rows), *_free_section(free)]
     lines += ["", "In contact the foundation prescribes much of the deflection, so the "
               "contact quantities differ far less than this ratio; the table above measures "
               "by how much.",
@@ -253,7 +376,7 @@ def _plot(rows, path: Path) -> None:
                 ax.loglog(x, y, marker=m, ls=ls, label=f"{o}, μ={mu:g}")
         for tol in (0.01, 0.05, 0.1):
             ax.axhline(tol, color="0.7", lw=0.8)
-        ax.set_title(LABELS[q].split(" (")[0], fontsize=9)
+        ax.set_title(_short(q), fontsize=9)
         ax.set_xlabel("h/L")
         ax.set_ylabel("relative difference")
     axes[0].legend(fontsize=7)
@@ -262,33 +385,5 @@ def _plot(rows, path: Path) -> None:
     save_figure(fig, path, dpi=110)
 
 
-def register(subparsers) -> None:
-    """Add ``barcontact study model-validity -o OUTDIR``."""
-    p = subparsers.add_parser(
-        "study", help="studies beyond the paper (model-validity: bar vs plane strain)",
-        description="Run a study. model-validity: compare the bar model with full plane "
-                    "strain for h/L in 0.2..0.01, planar and circular obstacles, mu 0 and "
-                    "0.4, and write model-validity.md/.csv/.png to OUTDIR.")
-    p.add_argument("name", choices=["model-validity"], help="which study")
-    p.add_argument("-o", "--output", type=Path, required=True, metavar="OUTDIR")
-    p.add_argument("--overwrite", action="store_true",
-                   help="replace an existing OUTDIR that barcontact wrote "
-                        "and that holds nothing else")
-    p.add_argument("-q", "--quiet", action="store_true")
-    p.add_argument("--quick", action="store_true", help="coarse: h/L in (0.1, 0.02), nx = 32")
-    p.set_defaults(handler=_cmd)
-
-
-def _cmd(args) -> int:
-    from ..cli import prepare_outdir
-
-    prepare_outdir(args.output, args.overwrite, command="study")
-    kw = {"ratios": (0.1, 0.02), "nx": 32} if args.quick else {}
-    t0 = time.perf_counter()
-    run_study(args.output, quiet=args.quiet, **kw)
-    if not args.quiet:
-        print(f"wrote {args.output}/model-validity.md ({time.perf_counter() - t0:.1f} s)")
-    return 0
-
-
-__all__ = ["scenario", "metrics", "compare", "run_study", "register", "replace"]
+__all__ = ["scenario", "metrics", "compare", "cases", "solve_case", "run_study",
+           "write_study", "free_bending", "thresholds", "replace"]

@@ -78,7 +78,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 #: Modules that add their own subcommand; each defines ``register(subparsers)``.
 _COMMAND_MODULES = ("barcontact.cli.paper", "barcontact.cli.plot", "barcontact.cli.sweep",
-                    "barcontact.apps.studies")
+                    "barcontact.cli.study")
 
 
 def check_output_name(path: Path) -> None:
