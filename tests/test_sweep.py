@@ -209,6 +209,50 @@ def test_progress_bar_on_a_tty_only(tmp_path, monkeypatch):
     assert rc == 0 and "runs" not in err
 
 
+
+def test_to_toml_reads_back_to_the_same_config():
+    from barcontact.config import loads_toml, to_toml
+
+    data = {"contact": {"stiffness": 10.0, "law": "nodal"}, "mesh": {"nx": 16},
+            "obstacle": {"kind": "circular", "center": [0.5, -1.0]},
+            "load": {"history": [[0.0, 0.0], [1.0, 1.0]]}, "solver": {"linear": "direct"},
+            "odd": {"a key": True}}
+    assert loads_toml(to_toml(data)) == data
+    assert sw.toml_text is to_toml  # the former name
+
+
+def test_run_sweep_is_a_library_call(tmp_path, capsys):
+    from barcontact.io.outdir import OutdirError
+
+    cfg = tiny_config(tmp_path)
+    out = tmp_path / "out"
+    seen = []
+    outcome = sw.run_sweep(cfg, ["contact.stiffness=10,100"], outdir=out, workers=1,
+                           on_progress=seen.append)
+    assert capsys.readouterr() == ("", "")  # prints nothing
+    assert outcome.ok and outcome.failed == [] and outcome.n_solved == 2
+    assert [r.run_id for r in outcome.plan.runs] == ["000", "001"]
+    assert sorted(outcome.table.rows) == ["000", "001"]
+    assert seen[0] == sw.SweepProgress(0, 2, 0, False)
+    assert seen[-1] == sw.SweepProgress(2, 2, 0, True)
+    assert (out / "sweep.png").stat().st_size > 0
+    # the OUTDIR lock is released on return: the same process can resume at once
+    again = sw.run_sweep(cfg, ["contact.stiffness=10,100"], outdir=out, workers=1,
+                         resume=True)
+    assert again.ok and again.n_solved == 0
+    assert again.table.rows == {k: {**v, "solve_time_s": again.table.rows[k]["solve_time_s"]}
+                                for k, v in outcome.table.rows.items()}
+    with pytest.raises(sw.SweepError, match="exclude each other"):
+        sw.run_sweep(cfg, ["contact.stiffness=10"], outdir=out, resume=True, overwrite=True)
+    with pytest.raises(OutdirError, match="--overwrite"):
+        sw.run_sweep(cfg, ["contact.stiffness=10,100"], outdir=out, workers=1)
+    with pytest.raises(sw.SweepError, match="different sweep"):
+        sw.run_sweep(cfg, ["contact.stiffness=10"], outdir=out, workers=1, resume=True)
+    with pytest.raises(ConfigError, match="nothing to sweep"):
+        sw.run_sweep(cfg, [], outdir=tmp_path / "none")
+    assert not (tmp_path / "none").exists()
+
+
 # ------------------------------------------------------------------ errors
 @pytest.mark.parametrize("args, expect", [
     (["--set", "contact.stifness=1,10"], ["contact.stifness", "did you mean 'contact.stiffness'"]),

@@ -27,7 +27,6 @@ from ..fem.grid import Grid
 from ..problem import (Contact, Friction, Geometry, Load, Mesh, Model, Obstacle, Problem,
                        TimeGrid)
 from ..results import atomic_write_text, save_figure
-from ..stepping import run
 
 # The module docstring's paragraphs after the first are printed into model-validity.md:
 # changing them changes the report.
@@ -62,6 +61,14 @@ def scenario(h_over_l: float, obstacle: str, mu: float, kind: str, nx: int = 128
         obstacle=obst, contact=Contact(stiffness=100.0 * s, law="distributed"),
         friction=Friction(mu), model=Model(kind),
     )
+
+
+def _solve(problem: Problem):
+    """:func:`barcontact.stepping.run`, imported when first used: the command line loads
+    this module to build its parser, and the solvers take a second to import."""
+    from ..stepping import run as run_steps
+
+    return run_steps(problem)
 
 
 def metrics(result) -> dict:
@@ -162,7 +169,7 @@ def solve_case(h_over_l: float, obstacle: str, mu: float, nx: int = 128) -> dict
         ``ps_*``), their stick/slip counts and the relative differences (``rel_*``).
         A run that does not converge raises RuntimeError.
     """
-    res = {kind: run(scenario(h_over_l, obstacle, mu, kind, nx))
+    res = {kind: _solve(scenario(h_over_l, obstacle, mu, kind, nx))
            for kind in ("bar", "plane-strain")}
     for kind, rr in res.items():
         if not rr.converged:
@@ -252,7 +259,7 @@ def free_bending(ratios, nx: int = 128) -> list[dict]:
             p = p.replace(contact=Contact(stiffness=0.0, law="distributed"),
                           time=TimeGrid(final=1.0, steps=1),
                           load=replace(p.load, history="constant"))
-            tips[kind] = float(run(p).w[-1][-1])
+            tips[kind] = float(_solve(p).w[-1][-1])
         out.append({"h_over_L": r, "bar": tips["bar"], "plane_strain": tips["plane-strain"],
                     "ratio": tips["bar"] / tips["plane-strain"],
                     "bar_fine": tips["bar-fine"],

@@ -9,9 +9,7 @@ import traceback
 import uuid
 from pathlib import Path
 
-from ...many import solve_each
 from ...problem import Problem
-from ...stepping import run as solve_one
 from .errors import SweepError
 from .plan import SweepRun
 from .rundir import write_run_files
@@ -24,6 +22,21 @@ DASK_HINT = ("dask.distributed is not installed; pip install barcontact[dask] "
              "(or run serially with --workers 1)")
 #: Default upper bound on the runs of one task (see :func:`make_chunks`).
 DEFAULT_CHUNK = 8
+
+
+def solve_each(problems: list[Problem], on_result=None) -> list:
+    """:func:`barcontact.many.solve_each`, imported when first used: the command line
+    loads this module to build its parser, and the solvers take a second to import."""
+    from ...many import solve_each as solve_all
+
+    return solve_all(problems, on_result=on_result)
+
+
+def solve_one(problem: Problem, on_step=None):
+    """:func:`barcontact.stepping.run` of one problem (imported when first used)."""
+    from ...stepping import run
+
+    return run(problem, on_step=on_step)
 
 
 def problem_diff(base: Problem, other: Problem) -> dict:
