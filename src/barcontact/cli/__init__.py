@@ -77,8 +77,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 #: Modules that add their own subcommand; each defines ``register(subparsers)``.
-_COMMAND_MODULES = ("barcontact.cli.paper", "barcontact.cli.plot", "barcontact.apps.sweep",
-                    "barcontact.apps.studies")
+_COMMAND_MODULES = ("barcontact.cli.paper", "barcontact.cli.plot", "barcontact.cli.sweep",
+                    "barcontact.cli.study")
 
 
 def check_output_name(path: Path) -> None:
