@@ -97,3 +97,14 @@ def summary_numbers(path: Path) -> dict:
     data = json.loads(Path(path).read_text())
     data.pop("solve_time_s")
     return data
+
+
+def default_signals() -> None:
+    """``preexec_fn`` for a child that a test interrupts: SIGINT, SIGTERM and SIGHUP back
+    to their default actions.  A shell without job control starts background jobs with
+    SIGINT ignored, and Python keeps an inherited SIG_IGN; without this the test would
+    depend on how pytest itself was started."""
+    import signal
+
+    for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, signal.SIG_DFL)

@@ -15,7 +15,7 @@ import pytest
 from barcontact.config import ConfigError, parse_config
 from barcontact.contact.obstacles import gap
 from barcontact.problem import Obstacle
-from runhelpers import run_cli, write
+from runhelpers import default_signals, run_cli, write
 
 #: The promises themselves, not read from the code: a config of at most 16 MiB, numbers
 #: of magnitude 1e-30 to 1e30 (or 0).
@@ -232,7 +232,8 @@ def test_sigint_keeps_every_finished_run_and_resume_finishes_the_rest(tmp_path):
     values = ",".join(str(10 * (k + 1)) for k in range(16))
     args = [sys.executable, "-m", "barcontact", "sweep", str(cfg), "-o", str(out),
             "--workers", "1", "-q", "--set", f"contact.stiffness={values}"]
-    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=default_signals)
     deadline = time.monotonic() + 60
     while time.monotonic() < deadline and proc.poll() is None:
         if len(list(out.glob("runs/*/summary.json"))) >= 2:

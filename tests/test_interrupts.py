@@ -16,7 +16,7 @@ import h5py
 import pytest
 
 import barcontact as bc
-from runhelpers import TINY, run_cli, write
+from runhelpers import TINY, default_signals, run_cli, write
 
 # The paper's mesh with many steps (~25 ms a step): slow enough to act between steps.
 SLOW = """\
@@ -41,7 +41,7 @@ def _steps_in(h5) -> int:
 def _start(cfg, out, *extra) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-m", "barcontact.cli", "run", str(cfg), "-o",
                              str(out), "-q", *extra], stdout=subprocess.DEVNULL,
-                            stderr=subprocess.PIPE, text=True)
+                            stderr=subprocess.PIPE, text=True, preexec_fn=default_signals)
 
 
 def _wait_for_steps(proc, h5, n=1):
