@@ -1,4 +1,4 @@
-"""The Result object and its plain-text writers (summary.json, contact.csv).
+"""The Result object (the writers of its files are in :mod:`barcontact.io`).
 
 A Result holds the state at every nominal time step t_1..t_N that converged:
 displacements, contact quantities at the bottom nodes, element stresses and the
@@ -7,12 +7,8 @@ Newton statistics.  Arrays are stacked along a leading step axis.
 
 from __future__ import annotations
 
-import csv
-import json
 import math
-import os
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 
@@ -244,71 +240,6 @@ class Result:
 
 
 CONTACT_COLUMNS = ("x", "w", "u", "gap", "penetration", "pressure", "traction", "status")
-
-
-def temp_file(path: Path) -> tuple[int, str]:
-    """Create a new hidden temporary file beside ``path``; returns (fd, name).
-
-    Unlike ``tempfile.mkstemp`` (mode 0600) the file gets the usual permissions (0666
-    less the umask), so that the file renamed into place is readable like any other."""
-    path = Path(path)
-    for _ in range(100):
-        name = path.parent / f".{path.name}.{os.urandom(6).hex()}.tmp"
-        try:
-            return os.open(name, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666), str(name)
-        except FileExistsError:
-            continue
-    raise FileExistsError(f"cannot create a temporary file beside {path}")
-
-
-def atomic_write(path: Path, write, binary: bool = False) -> None:
-    """Call ``write(fh)`` on a new temporary file beside path, then rename it over path.
-
-    A reader never sees half a file, a failed write (disk full, Ctrl-C) leaves the old
-    file and no temporary, and a symbolic link at path is replaced itself, never
-    followed: nothing is written outside path's directory.  Every output file of
-    barcontact goes through here (or, for HDF5, the same temp-and-rename in h5io)."""
-    path = Path(path)
-    fd, tmp = temp_file(path)
-    try:
-        text_kw = {} if binary else {"newline": ""}
-        with os.fdopen(fd, "wb" if binary else "w", **text_kw) as fh:
-            write(fh)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
-def atomic_write_text(path: Path, text: str) -> None:
-    """Write text to path atomically (:func:`atomic_write`)."""
-    atomic_write(path, lambda fh: fh.write(text))
-
-
-def save_figure(fig, path: Path, **savefig_kw) -> None:
-    """``fig.savefig`` to path atomically (:func:`atomic_write`), in the format named by
-    path's suffix (png, pdf, svg)."""
-    path = Path(path)
-    atomic_write(path, lambda fh: fig.savefig(fh, format=path.suffix.lstrip(".") or "png",
-                                              **savefig_kw), binary=True)
-
-
-def write_summary(result: Result, path: Path) -> None:
-    atomic_write_text(path, json.dumps(result.summary(), indent=2) + "\n")
-
-
-def write_contact_csv(result: Result, path: Path) -> None:
-    import io
-
-    buf = io.StringIO()
-    wr = csv.DictWriter(buf, fieldnames=CONTACT_COLUMNS)
-    wr.writeheader()
-    for row in result.contact_rows():
-        wr.writerow({k: (repr(float(v)) if k != "status" else v) for k, v in row.items()})
-    atomic_write_text(path, buf.getvalue())
 
 
 # ----------------------------------------------------------------- comparison

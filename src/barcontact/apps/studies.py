@@ -25,7 +25,7 @@ import numpy as np
 from ..contact.laws import SEPARATED, SLIP, STICK, law_weights
 from ..fem.grid import Grid
 from ..problem import Contact, Friction, Geometry, Load, Mesh, Model, Obstacle, Problem
-from ..results import atomic_write_text, save_figure
+from ..io.atomic import atomic_write_text, save_figure
 
 H0, NY0 = 0.05, 24
 RATIOS = (0.2, 0.1, 0.05, 0.02, 0.01)
@@ -280,7 +280,7 @@ def register(subparsers) -> None:
 
 
 def _cmd(args) -> int:
-    from ..cli import prepare_outdir
+    from ..io.outdir import prepare_outdir
 
     prepare_outdir(args.output, args.overwrite, command="study")
     kw = {"ratios": (0.1, 0.02), "nx": 32} if args.quick else {}

@@ -9,56 +9,57 @@ from __future__ import annotations
 import os
 import sys
 import time
-from pathlib import Path
 
-from ..apps.paper import QUICK_MESH, PaperError, PaperProgress, check_arguments, run_paper
-from . import EXIT_NO_CONVERGENCE, EXIT_OK, UsageError, prepare_outdir
-
-
-class Progress:
-    """``barcontact paper: <text>  (<seconds> s)`` on stderr for each
-    :class:`~barcontact.apps.paper.PaperProgress`: one rewritten line on a terminal, one
-    line per event otherwise; nothing when quiet."""
-
-    def __init__(self, quiet: bool, stream=None):
-        self.quiet = quiet
-        self.stream = stream or sys.stderr
-        self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
-        self.t0 = time.perf_counter()
-        self._width = 0
-
-    def __call__(self, event: PaperProgress) -> None:
-        self.message(event.text)
-
-    def message(self, text: str) -> None:
-        if self.quiet:
-            return
-        line = f"barcontact paper: {text}  ({time.perf_counter() - self.t0:.1f} s)"
-        if self.tty:
-            pad = max(self._width - len(line), 0)
-            self.stream.write("\r" + line + " " * pad)
-            self._width = len(line)
-        else:
-            self.stream.write(line + "\n")
-        self.stream.flush()
-
-    def close(self) -> None:
-        if not self.quiet and self.tty and self._width:
-            self.stream.write("\n")
-            self.stream.flush()
+from ..apps.paper import QUICK_MESH, PaperError, check_arguments, run_paper
+from ..io.outdir import prepare_outdir
+from .common import ExitCode, Progress, UsageError, add_output_options
 
 
-def cmd_paper(args) -> int:
-    """Run the command; returns the exit code (2 bad input, 3 a case did not converge)."""
+def paper_progress(quiet: bool, stream=None) -> Progress:
+    """The display of ``barcontact paper`` on stderr: ``barcontact paper: <text>
+    (<seconds> s)`` for each :class:`~barcontact.apps.paper.PaperProgress`, one line
+    redrawn on a terminal, one line per event otherwise.
+
+    Parameters
+    ----------
+    quiet : bool
+        Show nothing (``--quiet``).
+    stream : text stream, optional
+        Default: ``sys.stderr``.
+
+    Returns
+    -------
+    Progress
+        Show an event with ``advance(0, event.text)``; ``close()`` at the end.
+    """
+    return Progress(0, label="barcontact paper:", stream=stream, enabled=not quiet,
+                    template="{label} {text}  ({elapsed:.1f} s)")
+
+
+def cmd_paper(args) -> ExitCode:
+    """Run the command.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed ``paper`` arguments.
+
+    Returns
+    -------
+    ExitCode
+        OK, or NO_CONVERGENCE when a case did not converge.  Bad input raises
+        (UsageError, OutdirError); :func:`.main.main` maps it to exit code 2.
+    """
     t0 = time.perf_counter()
     try:
         check_arguments(args.jobs)
     except PaperError as exc:
         raise UsageError(f"--{exc.key}: {exc.problem}") from None
     prepare_outdir(args.output, args.overwrite, command="paper")
-    progress = Progress(args.quiet)
+    progress = paper_progress(args.quiet)
     try:
-        out = run_paper(args.output, quick=args.quick, jobs=args.jobs, on_progress=progress)
+        out = run_paper(args.output, quick=args.quick, jobs=args.jobs,
+                        on_progress=lambda event: progress.advance(0, event.text))
     finally:
         progress.close()
     total = time.perf_counter() - t0
@@ -69,8 +70,8 @@ def cmd_paper(args) -> int:
               f"later); total wall time {total:.1f} s")
     if not out.converged:
         print(f"barcontact: not converged: {', '.join(out.not_converged)}", file=sys.stderr)
-        return EXIT_NO_CONVERGENCE
-    return EXIT_OK
+        return ExitCode.NO_CONVERGENCE
+    return ExitCode.OK
 
 
 def register(subparsers) -> None:
@@ -88,15 +89,9 @@ def register(subparsers) -> None:
             "Signorini solution), "
             "history-*.png, cases.csv, contact.csv and report.md. Each distinct case is "
             "solved once. Progress goes to stderr."))
-    p.add_argument("-o", "--output", type=Path, required=True, metavar="OUTDIR",
-                   help="output directory (new or empty, or --overwrite)")
+    add_output_options(p, resume=False)
     p.add_argument("--quick", action="store_true",
                    help=f"coarse {QUICK_MESH[0]}x{QUICK_MESH[1]} mesh (seconds; for tests)")
-    p.add_argument("-q", "--quiet", action="store_true",
-                   help="no progress display and no final line")
-    p.add_argument("--overwrite", action="store_true",
-                   help="replace an existing OUTDIR that barcontact wrote "
-                        "and that holds nothing else")
     p.add_argument("-j", "--jobs", type=int, default=min(2, os.cpu_count() or 1),
                    help="worker processes (default: 2, or 1 on a single core)")
     p.set_defaults(handler=cmd_paper)

@@ -38,7 +38,7 @@ def register(subparsers) -> None:
 
 
 def cmd_plot(args) -> int:
-    from . import EXIT_OK, UsageError
+    from .common import ExitCode, UsageError
     from ..io.hdf5 import H5_NAME, ResultsDamagedError, ResultsFileError, read_result
 
     if not math.isfinite(args.scale) or args.scale <= 0:
@@ -68,7 +68,7 @@ def cmd_plot(args) -> int:
 
     matplotlib.use("Agg")
     from .. import plotting
-    from ..results import save_figure
+    from ..io.atomic import save_figure
 
     written = []
     for name, draw in (
@@ -86,7 +86,7 @@ def cmd_plot(args) -> int:
         log.info("wrote %s", path)
     if not args.quiet:
         print("wrote " + ", ".join(str(p) for p in written))
-    return EXIT_OK
+    return ExitCode.OK
 
 
 def _close(fig) -> None:

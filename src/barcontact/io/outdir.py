@@ -28,7 +28,7 @@ from pathlib import Path
 
 MARKER = ".barcontact-output"
 LOCK = ".barcontact.lock"
-#: barcontact's temporaries (``results.temp_file``, older ``.name.tmp``).
+#: barcontact's temporaries (:func:`barcontact.io.atomic.temp_file`, older ``.name.tmp``).
 TEMPORARIES = (".*.tmp",)
 _FIGURES = ("*.png", "*.pdf", "*.svg")
 _RUN_FILES = ("summary.json", "contact.csv", "results.h5", "results.xdmf",
@@ -227,8 +227,8 @@ def remove_temporaries(path: Path) -> list[Path]:
 
 
 def _write_marker(path: Path, command: str) -> None:
-    from .. import __version__
-    from ..results import atomic_write_text
+    from .._version import __version__
+    from .atomic import atomic_write_text
 
     created = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
     atomic_write_text(path / MARKER, json.dumps(
@@ -304,3 +304,118 @@ def open_existing(path: Path, command: str) -> Lock:
     lock = Lock(path)
     remove_temporaries(path)
     return lock
+
+
+# ------------------------------------------------------- what the commands call
+def check_output_name(path: Path) -> None:
+    """Refuse an OUTDIR name the system cannot use at all, before anything is solved.
+
+    Parameters
+    ----------
+    path : Path
+        The OUTDIR as given.
+
+    Raises
+    ------
+    OutdirError
+        The name is too long, a parent is a file, or similar (``os.stat`` fails with
+        anything but "not found", which ``Path.exists`` would raise as a traceback).
+    """
+    from ..config import shorten_path
+
+    try:
+        os.stat(path)
+    except FileNotFoundError:
+        pass
+    except OSError as exc:
+        raise OutdirError(f"output: cannot use {shorten_path(path)} ({exc.strerror})") \
+            from None
+
+
+def check_outdir(path: Path, overwrite: bool, resumable: bool = False,
+                 config: Path | None = None) -> str:
+    """Decide what a command may do with OUTDIR ``path``, without touching anything.
+
+    Parameters
+    ----------
+    path : Path
+        The OUTDIR.
+    overwrite : bool
+        ``--overwrite`` was given: a barcontact output may be replaced.
+    resumable : bool
+        The command has ``--resume``, so the refusal of an existing OUTDIR offers it.
+    config : Path, optional
+        The config file: a directory holding it is never replaced.
+
+    Returns
+    -------
+    str
+        ``"create"``, ``"use"`` (an empty directory) or ``"replace"``.
+
+    Raises
+    ------
+    OutdirError
+        The name is unusable (:func:`check_output_name`) or OUTDIR must not be used or
+        replaced (the rules of the module docstring).
+    """
+    check_output_name(path)
+    return check(path, overwrite, resumable, config)
+
+
+def prepare_outdir(path: Path, overwrite: bool, resumable: bool = False,
+                   command: str = "run", config: Path | None = None) -> Lock:
+    """Make OUTDIR an empty directory marked as ``command``'s output and locked by this
+    process; call it only after the input has been validated.
+
+    Parameters
+    ----------
+    path : Path
+        The OUTDIR (created with its parents if missing).
+    overwrite : bool
+        Replace an existing barcontact output that holds nothing else.
+    resumable : bool
+        The command has ``--resume`` (the refusal message offers it).
+    command : str
+        The command whose output this is: a key of :data:`WRITES`.
+    config : Path, optional
+        The config file: a directory holding it is never replaced.
+
+    Returns
+    -------
+    Lock
+        The held lock; ``release()`` it (or :func:`release_all`) when the command ends.
+
+    Raises
+    ------
+    OutdirError
+        A symlink, a non-directory, a non-empty directory that is not a barcontact
+        output or holds files barcontact did not write, ``/``, the home folder, the
+        working directory or an ancestor of it or of ``config``, or an OUTDIR in use by
+        another process.  The CLI reports it with exit code 2.
+    """
+    return prepare(path, command, overwrite, resumable, config)
+
+
+def resume_outdir(path: Path, command: str) -> Lock:
+    """Lock the OUTDIR of an earlier ``command`` run for ``--resume`` and remove the
+    temporaries a killed run left there.
+
+    Parameters
+    ----------
+    path : Path
+        The OUTDIR of the earlier run.
+    command : str
+        The command that must have written it (its marker says so).
+
+    Returns
+    -------
+    Lock
+        The held lock.
+
+    Raises
+    ------
+    OutdirError
+        OUTDIR is missing, not a directory, has no marker, is another command's output,
+        or is in use by another process.
+    """
+    return open_existing(path, command)

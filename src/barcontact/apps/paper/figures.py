@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ...results import save_figure
+from ...io.atomic import save_figure
 from .analysis import final, limit_study, signorini_study, table1_rows
 from .cases import (FIG_STIFFNESS, FIT_RANGE, LAWS, LIMIT_STIFFNESS, MU, OBSTACLES,
                     OTHER_LAW, PANEL_FIGS, PANEL_STIFFNESS, PAPER_TABLE1, PRIMARY_LAW,

@@ -18,7 +18,7 @@ from typing import Callable
 import numpy as np
 
 from ..._version import __version__
-from ...results import atomic_write_text
+from ...io.atomic import atomic_write_text
 from .analysis import (CONTACT_COLUMNS, TABLE1_COLUMNS, case_diagnostics, contact_rows)
 from .cases import distinct_cases, mesh_for, plan
 from .figures import DPI, QUICK_DPI, draw_task, figure_specs, warm_up

@@ -47,7 +47,7 @@ import numpy as np
 
 from ...config import SCHEMA, ConfigError, _name, _show, parse_config, read_toml
 from ...problem import Problem
-from ...results import atomic_write_text, save_figure
+from ...io.atomic import atomic_write_text, save_figure
 
 log = logging.getLogger(__name__)
 

@@ -1,0 +1,236 @@
+"""What every subcommand shares: exit codes, the argument parser and the OUTDIR options,
+the progress display, logging to stderr and the signal handling.
+
+Exit codes (:class:`ExitCode`): 0 success, 2 bad input (one line on stderr, nothing
+written; an OUTDIR that is not barcontact's to replace or is in use by another process
+counts as bad input), 3 a step (or a run of a sweep, a case of the paper) did not
+converge, 4 an output could not be written (disk full, quota, I/O error), 128 + N on
+signal N (130 Ctrl-C, 143 SIGTERM, 129 SIGHUP).
+"""
+
+from __future__ import annotations
+
+import argparse
+import enum
+import functools
+import logging
+import signal
+import sys
+import threading
+import time
+
+
+class ExitCode(enum.IntEnum):
+    """The exit codes of the ``barcontact`` command."""
+
+    OK = 0
+    #: Bad input: a config, an argument, or an OUTDIR that cannot be used.
+    INPUT = 2
+    #: A step did not converge; the completed steps are written.
+    NO_CONVERGENCE = 3
+    #: An output could not be written; the completed steps are kept.
+    WRITE = 4
+    #: 128 + N for signal N: SIGHUP, Ctrl-C (SIGINT), SIGTERM.
+    HANGUP = 128 + signal.SIGHUP
+    INTERRUPTED = 128 + signal.SIGINT
+    TERMINATED = 128 + signal.SIGTERM
+
+    @classmethod
+    def for_signal(cls, signum: int) -> int:
+        """The exit code 128 + ``signum`` of a command ended by signal ``signum``."""
+        code = 128 + int(signum)
+        return cls(code) if code in cls._value2member_map_ else code
+
+
+#: The former names of the exit codes, kept as aliases.
+EXIT_OK, EXIT_INPUT, EXIT_NO_CONVERGENCE, EXIT_WRITE = (
+    ExitCode.OK, ExitCode.INPUT, ExitCode.NO_CONVERGENCE, ExitCode.WRITE)
+
+
+class UsageError(Exception):
+    """Bad command-line input: reported in one line with exit code 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # one line, exit 2, as for every other bad input
+        self.exit(int(ExitCode.INPUT), f"{self.prog}: error: {message}\n")
+
+
+def add_output_options(parser: argparse.ArgumentParser, *, resume: bool) -> None:
+    """Add the OUTDIR block every subcommand that writes shares: ``-o/--output``
+    (required), ``--overwrite``, ``--resume`` (if ``resume``), ``-q/--quiet`` and
+    ``-v/--verbose``.
+
+    Parameters
+    ----------
+    parser : argparse.ArgumentParser
+        The subcommand's parser.
+    resume : bool
+        The command can continue an interrupted OUTDIR (``args.resume``).
+
+    Returns
+    -------
+    None
+        ``args.output`` (Path), ``args.overwrite`` (bool), ``args.resume`` (bool, only
+        if ``resume``), ``args.quiet`` (bool) and ``args.verbose`` (int) are defined.
+    """
+    from pathlib import Path
+
+    alternatives = "--overwrite or --resume" if resume else "--overwrite"
+    parser.add_argument("-o", "--output", type=Path, required=True, metavar="OUTDIR",
+                        help=f"output directory (new or empty, or {alternatives})")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="replace an existing OUTDIR that barcontact wrote "
+                             "and that holds nothing else")
+    if resume:
+        parser.add_argument("--resume", action="store_true",
+                            help="continue the interrupted work in OUTDIR where it "
+                                 "stopped, keeping what is complete (the config must "
+                                 "be the one that wrote OUTDIR)")
+    parser.add_argument("-q", "--quiet", action="store_true",
+                        help="print nothing on success and no progress display")
+    parser.add_argument("-v", "--verbose", action="count", default=0,
+                        help="log on stderr: -v each step (info), -vv more (debug)")
+
+
+class Progress:
+    """A progress display on a text stream (stderr): a bar redrawn in place, or one
+    line per update.
+
+    Parameters
+    ----------
+    total : int
+        The number of units (steps, runs, cases); 0 when there is no bar.
+    label : str
+        The first word of the line (``"step"``, ``"sweep"``, ``"barcontact paper:"``).
+    stream : text stream, optional
+        Where to draw (default: ``sys.stderr`` at the time of the call).
+    enabled : bool
+        False: draw nothing at all (``--quiet``, or stderr is not a terminal).
+    lines : bool, optional
+        True: one line per update, so that log records do not overwrite it; False:
+        one line redrawn in place (``\\r``, erase to the end of the line); None: in
+        place on a terminal, one line per update otherwise.
+    template : str
+        The line, formatted with ``label``, ``count`` (``" 3/10"``), ``done``,
+        ``total``, ``bar``, ``text`` (of the update) and ``elapsed`` (s since the
+        display was made).
+    width : int
+        The bar's width in characters.
+    empty : str
+        The character of the bar's empty part.
+    done : int
+        Units already done when the display starts (a resumed run).
+    """
+
+    def __init__(self, total: int, *, label: str, stream=None, enabled: bool = True,
+                 lines: bool | None = None, template: str = "{label} {count} [{bar}] {text}",
+                 width: int = 28, empty: str = " ", done: int = 0):
+        self.total, self.done, self.label = total, done, label
+        self.stream = sys.stderr if stream is None else stream
+        self.enabled, self.template, self.width, self.empty = enabled, template, width, empty
+        if lines is None:
+            lines = not (hasattr(self.stream, "isatty") and self.stream.isatty())
+        self.lines = lines
+        self.t0 = time.perf_counter()
+        self.drawn = False
+
+    def advance(self, n: int = 1, text: str = "") -> None:
+        """Count ``n`` more units done (0: only show a new ``text``) and redraw."""
+        self.done += n
+        if not self.enabled:
+            return
+        line = self.line(text)
+        self.stream.write(line + "\n" if self.lines else "\r\x1b[K" + line)
+        self.stream.flush()
+        self.drawn = True
+
+    def line(self, text: str = "") -> str:
+        """The current line, without a line end."""
+        frac = min(self.done / self.total, 1.0) if self.total else 1.0
+        fill = int(round(frac * self.width))
+        return self.template.format(
+            label=self.label, count=f"{self.done:>{len(str(self.total))}}/{self.total}",
+            done=self.done, total=self.total, text=text,
+            bar="#" * fill + self.empty * (self.width - fill),
+            elapsed=time.perf_counter() - self.t0)
+
+    def close(self) -> None:
+        """End the line drawn in place (nothing if nothing was drawn)."""
+        if self.enabled and self.drawn and not self.lines:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+class CliLogging:
+    """Log records of barcontact.* to the current stderr while a command runs: warnings,
+    -v info, -vv debug.  The handler lives on the package logger and is removed on exit,
+    so that main() can be called repeatedly in one process (tests, notebooks) and leaves
+    the logging of an embedding application as it found it."""
+
+    def __init__(self, verbose: int):
+        self.verbose = verbose
+
+    def __enter__(self):
+        self.logger = logging.getLogger("barcontact")
+        self.saved = (self.logger.level, self.logger.propagate)
+        self.handler = logging.StreamHandler(sys.stderr)
+        self.handler.setFormatter(logging.Formatter("%(levelname)s %(name)s: %(message)s"))
+        self.logger.addHandler(self.handler)
+        self.logger.setLevel(logging.WARNING - 10 * min(self.verbose, 2))
+        self.logger.propagate = False
+        return self
+
+    def __exit__(self, *exc):
+        self.logger.removeHandler(self.handler)
+        self.logger.setLevel(self.saved[0])
+        self.logger.propagate = self.saved[1]
+        return False
+
+
+class Interrupted(KeyboardInterrupt):
+    """SIGTERM or SIGHUP, turned into the KeyboardInterrupt of Ctrl-C so that every
+    ``finally`` and temporary-file cleanup runs as for Ctrl-C."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+
+
+class Signals:
+    """SIGTERM and SIGHUP raise :class:`Interrupted` while a command runs; the previous
+    handlers are restored on exit (main() may run in an embedding process)."""
+
+    SIGNALS = (signal.SIGTERM, signal.SIGHUP)
+
+    def __enter__(self):
+        self.saved = {}
+        if threading.current_thread() is threading.main_thread():
+            for sig in self.SIGNALS:
+                self.saved[sig] = signal.signal(sig, self._raise)
+        return self
+
+    @staticmethod
+    def _raise(signum, frame):
+        raise Interrupted(signum)
+
+    def __exit__(self, *exc):
+        for sig, handler in self.saved.items():
+            signal.signal(sig, handler)
+        return False
+
+
+def as_usage_error(function):
+    """``function`` with its :class:`~barcontact.io.outdir.OutdirError` re-raised as
+    :class:`UsageError` (same message): the OUTDIR helpers as the CLI used to export
+    them, before they moved to :mod:`barcontact.io.outdir`."""
+    from ..io.outdir import OutdirError
+
+    @functools.wraps(function)
+    def wrapper(*args, **kwargs):
+        try:
+            return function(*args, **kwargs)
+        except OutdirError as exc:
+            raise UsageError(str(exc)) from None
+
+    return wrapper

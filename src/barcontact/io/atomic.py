@@ -1,0 +1,122 @@
+"""Atomic file writes: every file barcontact writes appears complete or not at all.
+
+:func:`atomic_write` is the one helper: it writes a new hidden temporary file beside the
+target (:func:`temp_file`), flushes it to disk and renames it over the target.  A reader
+never sees half a file; a failed write (disk full, Ctrl-C) leaves the old file and no
+temporary; a symbolic link at the target is replaced itself, never followed, so nothing
+is written outside the target's directory.  :func:`atomic_write_text`,
+:func:`atomic_write_bytes` and :func:`save_figure` are built on it; results.h5 uses
+:func:`temp_file` with the same rename (:mod:`barcontact.io.hdf5`).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Callable, IO
+
+
+def temp_file(path: Path) -> tuple[int, str]:
+    """Create a new hidden temporary file beside ``path``.
+
+    Unlike ``tempfile.mkstemp`` (mode 0600) the file gets the usual permissions (0666
+    less the umask), so that the file renamed into place is readable like any other.
+    Its name, ``.NAME.<random>.tmp``, is the pattern that
+    :func:`barcontact.io.outdir.remove_temporaries` cleans up after a killed run.
+
+    Parameters
+    ----------
+    path : Path
+        The file the temporary will replace.
+
+    Returns
+    -------
+    (int, str)
+        The open file descriptor (write-only) and the temporary's name.
+    """
+    path = Path(path)
+    for _ in range(100):
+        name = path.parent / f".{path.name}.{os.urandom(6).hex()}.tmp"
+        try:
+            return os.open(name, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666), str(name)
+        except FileExistsError:
+            continue
+    raise FileExistsError(f"cannot create a temporary file beside {path}")
+
+
+def atomic_write(path: Path, write: Callable[[IO], object], binary: bool = False) -> None:
+    """Call ``write(fh)`` on a new temporary file beside ``path``, then rename it over path.
+
+    Parameters
+    ----------
+    path : Path
+        The file to write (replaced if it exists; a symbolic link there is replaced,
+        not followed).
+    write : callable
+        Receives the open file object and writes the whole content.
+    binary : bool
+        Open the temporary in binary mode (else text, UTF-8 by the locale, no newline
+        translation).
+
+    Returns
+    -------
+    None
+        On return the new content is on disk under ``path``; on any exception
+        (OSError, KeyboardInterrupt, ...) the old file is intact and the temporary gone.
+    """
+    path = Path(path)
+    fd, tmp = temp_file(path)
+    try:
+        text_kw = {} if binary else {"newline": ""}
+        with os.fdopen(fd, "wb" if binary else "w", **text_kw) as fh:
+            write(fh)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def atomic_write_text(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` atomically (:func:`atomic_write`), newlines as given.
+
+    Parameters
+    ----------
+    path : Path
+        The file to write.
+    text : str
+        Its whole content.
+    """
+    atomic_write(path, lambda fh: fh.write(text))
+
+
+def atomic_write_bytes(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` atomically (:func:`atomic_write`).
+
+    Parameters
+    ----------
+    path : Path
+        The file to write.
+    data : bytes
+        Its whole content.
+    """
+    atomic_write(path, lambda fh: fh.write(data), binary=True)
+
+
+def save_figure(fig, path: Path, **savefig_kw) -> None:
+    """``fig.savefig`` to ``path`` atomically (:func:`atomic_write`).
+
+    Parameters
+    ----------
+    fig : matplotlib.figure.Figure
+        The figure to save.
+    path : Path
+        The image file; its suffix names the format (png, pdf, svg; none: png).
+    **savefig_kw
+        Passed on to ``savefig`` (``dpi``, ...).
+    """
+    path = Path(path)
+    atomic_write(path, lambda fh: fig.savefig(fh, format=path.suffix.lstrip(".") or "png",
+                                              **savefig_kw), binary=True)

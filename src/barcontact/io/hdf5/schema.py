@@ -1,0 +1,87 @@
+"""The results.h5 schema shared by the writer and the reader: names, format version,
+the errors of a bad file, and the Problem <-> JSON mapping stored in ``/input``.
+
+The layout itself is documented in ``docs/results-format.md``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+
+from ...problem import (Contact, Friction, Geometry, Load, Material, Mesh, Model, Obstacle,
+                        Problem, SolverOptions, TimeGrid)
+
+FORMAT = "barcontact-results"
+#: 2: every group carries a SHA-256 digest of its members (:mod:`..checksums`); 1: none.
+FORMAT_VERSION = 2
+H5_NAME = "results.h5"
+XDMF_NAME = "results.xdmf"
+
+_SECTIONS = {"geometry": Geometry, "material": Material, "mesh": Mesh, "load": Load,
+             "obstacle": Obstacle, "contact": Contact, "friction": Friction,
+             "time": TimeGrid, "solver": SolverOptions, "model": Model}
+_UNSTORABLE = ("body_x", "body_y")  # callables: not stored (see problem_to_dict)
+
+
+class ResultsFileError(ValueError):
+    """results.h5 is missing, not a barcontact results file, of another version, or
+    damaged or malformed (:class:`ResultsDamagedError`)."""
+
+
+class ResultsDamagedError(ResultsFileError):
+    """results.h5 fails its digest or holds a malformed value; the message is one
+    complete line (``results: PATH is damaged (...); ...``)."""
+
+
+# ------------------------------------------------------------------ Problem <-> dict
+def problem_to_dict(problem: Problem) -> dict:
+    """The Problem as plain JSON-able data: {section: {field: value}}.
+
+    The volume-load callables ``load.body_x`` / ``load.body_y`` cannot be stored; a
+    problem that uses them is stored without them (``body_loads_dropped`` is then set).
+    """
+    out: dict = {}
+    for sec in _SECTIONS:
+        obj = getattr(problem, sec)
+        vals = {}
+        for f in dataclasses.fields(obj):
+            v = getattr(obj, f.name)
+            if f.name in _UNSTORABLE:
+                if v is not None:
+                    out["body_loads_dropped"] = True
+                continue
+            vals[f.name] = v
+        out[sec] = json.loads(json.dumps(vals))  # tuples -> lists
+    return out
+
+
+def _tuples(v):
+    return tuple(_tuples(x) for x in v) if isinstance(v, list) else v
+
+
+def problem_from_dict(data: dict) -> Problem:
+    """Inverse of :func:`problem_to_dict`.
+
+    Parameters
+    ----------
+    data : dict
+        ``{section: {field: value}}`` as stored in ``/input/problem_json``; a missing
+        section or field takes its default.
+
+    Returns
+    -------
+    Problem
+        Raises TypeError (an unknown field) or ValueError (an invalid value).
+    """
+    kw = {}
+    for sec, cls in _SECTIONS.items():
+        vals = {k: _tuples(v) for k, v in data.get(sec, {}).items()}
+        kw[sec] = cls(**vals)
+    return Problem(**kw)
+
+
+
+def step_group_name(n: int) -> str:
+    """The name of step ``n``'s group under ``/steps``: six digits, ``000001``."""
+    return f"{int(n):06d}"

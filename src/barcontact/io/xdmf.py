@@ -1,0 +1,85 @@
+"""results.xdmf: the XDMF 3 time series that lets ParaView open results.h5.
+
+Two temporal collections, ``contact`` (the bottom line, a Polyline grid) and ``bar``
+(the quadrilateral mesh); every value is a reference into the HDF5 file, so the XDMF
+text depends only on the mesh size and the (step, time) list.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .atomic import atomic_write_text
+
+
+def _escape(text: str) -> str:
+    # xml.sax.saxutils.escape, without importing urllib (a fifth of the CLI start-up)
+    return text.replace("&", "&amp;").replace(">", "&gt;").replace("<", "&lt;")
+
+
+def _group(n: int) -> str:
+    return f"{int(n):06d}"  # the step group name of results.h5 (hdf5.schema)
+
+
+def _item(h5_name, h5_path, dims, kind="Float", precision=8, indent=10) -> str:
+    return (f'{" " * indent}<DataItem Dimensions="{" ".join(str(d) for d in dims)}" '
+            f'NumberType="{kind}" Precision="{precision}" Format="HDF">'
+            f"{_escape(h5_name)}:{h5_path}</DataItem>\n")
+
+
+def _attr(name, center, h5_name, h5_path, dims, kind="Float", precision=8) -> str:
+    atype = "Vector" if len(dims) == 2 and dims[1] == 3 else "Scalar"
+    return (f'        <Attribute Name="{name}" AttributeType="{atype}" Center="{center}">\n'
+            + _item(h5_name, h5_path, dims, kind, precision) + "        </Attribute>\n")
+
+
+def xdmf_step_grids(h5_name: str, nx: int, ny: int, n: int, t: float) -> tuple[str, str]:
+    """The (contact, bar) <Grid> elements of one step."""
+    n_u, n_c, n_l = (nx + 1) * (ny + 1), nx * ny, nx + 1
+    s = f"/steps/{_group(n)}"
+    time_ = f'        <Time Value="{float(t)!r}" />\n'
+    line = (f'      <Grid Name="contact_{_group(n)}" GridType="Uniform">\n' + time_
+            + f'        <Topology TopologyType="Polyline" NodesPerElement="2" '
+              f'NumberOfElements="{nx}">\n'
+            + _item(h5_name, "/line/segments", (nx, 2), "Int", 8) + "        </Topology>\n"
+            + '        <Geometry GeometryType="XY">\n'
+            + _item(h5_name, "/line/nodes", (n_l, 2)) + "        </Geometry>\n"
+            + _attr("displacement", "Node", h5_name, f"{s}/line_displacement", (n_l, 3))
+            + _attr("gap", "Node", h5_name, "/line/gap", (n_l,))
+            + "".join(_attr(k, "Node", h5_name, f"{s}/{k}", (n_l,))
+                      for k in ("penetration", "pressure", "traction"))
+            + _attr("status", "Node", h5_name, f"{s}/status", (n_l,), "Int", 1)
+            + "      </Grid>\n")
+    bar = (f'      <Grid Name="bar_{_group(n)}" GridType="Uniform">\n' + time_
+           + f'        <Topology TopologyType="Quadrilateral" NumberOfElements="{n_c}">\n'
+           + _item(h5_name, "/mesh/quads", (n_c, 4), "Int", 8) + "        </Topology>\n"
+           + '        <Geometry GeometryType="XY">\n'
+           + _item(h5_name, "/mesh/nodes", (n_u, 2)) + "        </Geometry>\n"
+           + _attr("displacement", "Node", h5_name, f"{s}/displacement", (n_u, 3))
+           + _attr("stress", "Cell", h5_name, f"{s}/stress", (n_c, 3))
+           + "      </Grid>\n")
+    return line, bar
+
+
+def xdmf_document(contact: list[str], bar: list[str]) -> str:
+    # The bottom line first and the bar last: readers that take a single temporal
+    # collection (meshio's TimeSeriesReader takes the last one) get the bar.
+    return ('<?xml version="1.0"?>\n<Xdmf Version="3.0">\n  <Domain>\n'
+            '    <Grid Name="contact" GridType="Collection" CollectionType="Temporal">\n'
+            + "".join(contact) + "    </Grid>\n"
+            '    <Grid Name="bar" GridType="Collection" CollectionType="Temporal">\n'
+            + "".join(bar) + "    </Grid>\n  </Domain>\n</Xdmf>\n")
+
+
+def xdmf_text(h5_name: str, nx: int, ny: int, steps: list[tuple[int, float]]) -> str:
+    """The XDMF 3 document for a results file with the given (step, time) list: two
+    temporal collections, ``contact`` (the bottom line, a Polyline grid) and ``bar``
+    (the quadrilateral mesh), each referencing the datasets of ``h5_name``."""
+    grids = [xdmf_step_grids(h5_name, nx, ny, n, t) for n, t in steps]
+    return xdmf_document([g[0] for g in grids], [g[1] for g in grids])
+
+
+def write_xdmf(path, h5_name: str, nx: int, ny: int, steps: list[tuple[int, float]]) -> None:
+    """Write (atomically) the XDMF time series over the steps of ``h5_name`` (a path
+    relative to the XDMF file's directory)."""
+    atomic_write_text(Path(path), xdmf_text(h5_name, nx, ny, steps))
