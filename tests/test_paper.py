@@ -319,21 +319,21 @@ def test_existing_outdir_is_refused_with_exit_code_2(run):
 
 
 def test_quiet_progress_writes_nothing():
-    from barcontact.cli.paper import Progress
+    from barcontact.cli.paper import paper_progress
 
     def event(k):
         return paper.PaperProgress("case", k, 3, f"[{k}/3] cases solved; last: x")
 
     buf = io.StringIO()
-    prog = Progress(quiet=True, stream=buf)
-    prog.message("x")
-    prog(event(1))
+    prog = paper_progress(quiet=True, stream=buf)
+    prog.advance(0, "x")
+    prog.advance(0, event(1).text)
     prog.close()
     assert buf.getvalue() == ""
     loud = io.StringIO()
-    prog = Progress(quiet=False, stream=loud)
-    prog(event(1))
-    prog(event(2))
+    prog = paper_progress(quiet=False, stream=loud)
+    prog.advance(0, event(1).text)
+    prog.advance(0, event(2).text)
     assert "barcontact paper: [2/3] cases solved" in loud.getvalue()
 
 
