@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 
 import barcontact as bc
-from barcontact.io.hdf5 import (problem_from_dict, problem_to_dict,
-                             read_config_text)
+from barcontact.io.hdf5 import (problem_from_dict, problem_to_dict, read_config_text,
+                                read_stored_config)
 from barcontact.results import result_differences
 from runhelpers import BISECTING, FAILING, TINY, run_cli, write
 
@@ -57,7 +57,8 @@ def test_cli_file_equals_solve_and_holds_the_schema(tmp_path):
     back = bc.read_result(h5)
     ref = bc.solve(bc.load_config(cfg))
     assert result_differences(ref, back) == []  # all but the wall-clock time
-    assert read_config_text(h5) == TINY          # verbatim, comments included
+    assert read_stored_config(h5) == TINY        # verbatim, comments included
+    assert read_config_text is read_stored_config  # the former name, kept as an alias
     with h5py.File(h5, "r") as f:
         assert f.attrs["format"] == "barcontact-results"
         assert f.attrs["barcontact_version"] == bc.__version__

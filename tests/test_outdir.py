@@ -13,7 +13,7 @@ import pytest
 
 from runhelpers import TINY, run_cli, write
 
-from barcontact.cli import UsageError, prepare_outdir
+from barcontact.io.outdir import OutdirError, prepare_outdir
 
 MARKER = ".barcontact-output"
 COMMANDS = ("run", "sweep", "paper", "study")
@@ -65,7 +65,7 @@ def _ours(tmp_path, name="out") -> Path:
 def test_foreign_directory_is_never_replaced(tmp_path, command):
     files = _dummies(tmp_path / "d")
     for overwrite in (False, True):
-        with pytest.raises(UsageError, match="not a barcontact output.*data/, thesis.tex"):
+        with pytest.raises(OutdirError, match="not a barcontact output.*data/, thesis.tex"):
             prepare_outdir(tmp_path / "d", overwrite, command=command)
     _survive(files)
 
@@ -75,7 +75,7 @@ def test_marked_directory_with_a_foreign_file_is_not_replaced(tmp_path, command)
     d = tmp_path / "d"
     files = _dummies(d)
     (d / MARKER).write_text(json.dumps({"command": command, "version": "0"}))
-    with pytest.raises(UsageError, match="did not write.*data/, thesis.tex"):
+    with pytest.raises(OutdirError, match="did not write.*data/, thesis.tex"):
         prepare_outdir(d, True, command=command)
     _survive(files)
 
@@ -106,7 +106,7 @@ def test_non_directories_are_refused(tmp_path, command):
     for path, kind in ((f, "regular file"), (fifo, "FIFO"), (link, "symbolic link"),
                        (device, "device")):
         for overwrite in (False, True):
-            with pytest.raises(UsageError, match=kind):
+            with pytest.raises(OutdirError, match=kind):
                 prepare_outdir(path, overwrite, command=command)
     assert f.read_text() == "x = 1" and fifo.exists() and link.is_symlink()
     assert device.is_char_device() and sorted(p.name for p in ours.iterdir()) == before
@@ -116,17 +116,17 @@ def test_protected_directories_are_refused_even_when_marked(tmp_path, monkeypatc
     ours = _ours(tmp_path)
     before = sorted(p.name for p in ours.iterdir())
     monkeypatch.chdir(ours)
-    with pytest.raises(UsageError, match="working directory"):
+    with pytest.raises(OutdirError, match="working directory"):
         prepare_outdir(Path("."), True)
     monkeypatch.chdir(tmp_path)
     monkeypatch.setenv("HOME", str(ours))
-    with pytest.raises(UsageError, match="home folder"):
+    with pytest.raises(OutdirError, match="home folder"):
         prepare_outdir(ours, True)
     monkeypatch.setenv("HOME", str(tmp_path / "elsewhere"))
-    with pytest.raises(UsageError, match="holding the config file"):
+    with pytest.raises(OutdirError, match="holding the config file"):
         prepare_outdir(ours, True, config=ours / "summary.json")
     assert sorted(p.name for p in ours.iterdir()) == before
-    with pytest.raises(UsageError, match="not a barcontact output"):
+    with pytest.raises(OutdirError, match="not a barcontact output"):
         prepare_outdir(Path("/"), True)
 
 
@@ -142,15 +142,30 @@ def test_empty_directory_is_used_and_own_output_is_replaced(tmp_path):
 
 
 def test_resume_needs_the_marker(tmp_path):
-    from barcontact.cli import resume_outdir
+    from barcontact.io.outdir import resume_outdir
 
     ours = _ours(tmp_path)
     (ours / MARKER).unlink()
-    with pytest.raises(UsageError, match="not a barcontact output"):
+    with pytest.raises(OutdirError, match="not a barcontact output"):
         resume_outdir(ours, "run")
     cfg = tmp_path / "c.toml"
     rc, _, err = run_cli("run", cfg, "-o", ours, "--resume")
     _refused(rc, err, "not a barcontact output", MARKER)
+
+
+def test_the_cli_aliases_raise_usage_errors(tmp_path):
+    """barcontact.cli keeps prepare_outdir & co. for one release: the same functions,
+    their OutdirError re-raised as the CLI's UsageError with the same message."""
+    import barcontact.cli as cli
+
+    files = _dummies(tmp_path / "d")
+    for alias in (lambda p: cli.prepare_outdir(p, True), lambda p: cli.check_outdir(p, True),
+                  lambda p: cli.resume_outdir(p, "run")):
+        with pytest.raises(cli.UsageError, match="not a barcontact output"):
+            alias(tmp_path / "d")
+    with pytest.raises(cli.UsageError, match="cannot use"):
+        cli.check_output_name(tmp_path / ("x" * 300))
+    _survive(files)
 
 
 # ------------------------------------------------------------------ through the CLI
