@@ -308,8 +308,8 @@ def _stored_run(out: Path, problem) -> Result:
 
 def _check_same_problem(h5: Path, old: dict, new: dict) -> None:
     """Refuse to continue a run of another problem, naming up to three changed keys."""
-    changed = [f"{sec}.{k}" for sec in new for k in (new[sec] if isinstance(new[sec], dict) else {})
-               if not isinstance(old.get(sec), dict) or old[sec].get(k) != new[sec][k]]
+    changed = [f"{sec}.{k}" for sec in new
+               for k in (new[sec] if isinstance(new[sec], dict) else {}) if not isinstance(old.get(sec), dict) or old[sec].get(k) != new[sec][k]]
     if changed or old != new:
         shown = ", ".join(
             f"{key} {old.get(key.split('.')[0], {}).get(key.split('.')[1])!r} -> "

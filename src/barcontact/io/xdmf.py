@@ -34,7 +34,24 @@ def _attr(name, center, h5_name, h5_path, dims, kind="Float", precision=8) -> st
 
 
 def xdmf_step_grids(h5_name: str, nx: int, ny: int, n: int, t: float) -> tuple[str, str]:
-    """The (contact, bar) <Grid> elements of one step."""
+    """The two ``<Grid>`` elements of one step, made once per step by the writer.
+
+    Parameters
+    ----------
+    h5_name : str
+        The HDF5 file, relative to the XDMF file's directory.
+    nx, ny : int
+        The mesh: elements along x and through the thickness.
+    n : int
+        The step number (its group ``/steps/NNNNNN``).
+    t : float
+        The step's time (s).
+
+    Returns
+    -------
+    (str, str)
+        The grid of the bottom line (``contact``) and of the bar.
+    """
     n_u, n_c, n_l = (nx + 1) * (ny + 1), nx * ny, nx + 1
     s = f"/steps/{_group(n)}"
     time_ = f'        <Time Value="{float(t)!r}" />\n'
@@ -62,6 +79,18 @@ def xdmf_step_grids(h5_name: str, nx: int, ny: int, n: int, t: float) -> tuple[s
 
 
 def xdmf_document(contact: list[str], bar: list[str]) -> str:
+    """The XDMF document around the per-step grids of :func:`xdmf_step_grids`.
+
+    Parameters
+    ----------
+    contact, bar : list of str
+        The step grids of the bottom line and of the bar, in time order.
+
+    Returns
+    -------
+    str
+        The whole XDMF 3 text.
+    """
     # The bottom line first and the bar last: readers that take a single temporal
     # collection (meshio's TimeSeriesReader takes the last one) get the bar.
     return ('<?xml version="1.0"?>\n<Xdmf Version="3.0">\n  <Domain>\n'
@@ -72,14 +101,35 @@ def xdmf_document(contact: list[str], bar: list[str]) -> str:
 
 
 def xdmf_text(h5_name: str, nx: int, ny: int, steps: list[tuple[int, float]]) -> str:
-    """The XDMF 3 document for a results file with the given (step, time) list: two
-    temporal collections, ``contact`` (the bottom line, a Polyline grid) and ``bar``
-    (the quadrilateral mesh), each referencing the datasets of ``h5_name``."""
+    """The XDMF 3 document of a results file: two temporal collections, ``contact``
+    (the bottom line, a Polyline grid) and ``bar`` (the quadrilateral mesh).
+
+    Parameters
+    ----------
+    h5_name : str
+        The HDF5 file whose datasets it references, relative to the XDMF file.
+    nx, ny : int
+        The mesh: elements along x and through the thickness.
+    steps : list of (int, float)
+        The stored steps: (step number, time in s).
+
+    Returns
+    -------
+    str
+        The whole XDMF text.
+    """
     grids = [xdmf_step_grids(h5_name, nx, ny, n, t) for n, t in steps]
     return xdmf_document([g[0] for g in grids], [g[1] for g in grids])
 
 
 def write_xdmf(path, h5_name: str, nx: int, ny: int, steps: list[tuple[int, float]]) -> None:
-    """Write (atomically) the XDMF time series over the steps of ``h5_name`` (a path
-    relative to the XDMF file's directory)."""
+    """Write :func:`xdmf_text` to ``path`` atomically.
+
+    Parameters
+    ----------
+    path : path-like
+        The XDMF file (usually ``OUTDIR/results.xdmf``).
+    h5_name, nx, ny, steps
+        As for :func:`xdmf_text`.
+    """
     atomic_write_text(Path(path), xdmf_text(h5_name, nx, ny, steps))

@@ -45,7 +45,8 @@ class _Reader:
                                    f"written by barcontact as it stands")
 
     def group(self, path: str, label: str, known, root: bool = False) -> dict:
-        """The values of group ``path`` (see :func:`barcontact.io.checksums.group_values`), verified."""
+        """The values of group ``path`` (:func:`barcontact.io.checksums.group_values`),
+        verified against its digest."""
         try:
             if path not in self.f:
                 raise self.bad(f"{label} is missing")

@@ -24,6 +24,7 @@ from ...problem import Problem
 from ...results import Result, StepRecord
 from ..atomic import atomic_write_text, temp_file
 from ..checksums import seal
+from ..text import CONTACT_NAME, SUMMARY_NAME, write_contact_csv, write_summary
 from ..xdmf import write_xdmf, xdmf_document, xdmf_step_grids
 from .environment import write_environment
 from .schema import FORMAT, FORMAT_VERSION, H5_NAME, XDMF_NAME, problem_to_dict, step_group_name
@@ -184,9 +185,30 @@ class ResultsWriter:
     ``ResultsWriter(outdir, problem, x, y, gap, config_text)`` creates both files with
     no steps; ``append(rec)`` adds one converged step; ``finish(result)`` records how the
     run ended.  ``ResultsWriter.from_result(outdir, result, config_text)`` starts from the
-    steps of an earlier Result (``--resume``).  ``io_time_s`` is the wall time spent here.
-    ``environment`` (default: this process's, :func:`current_environment`) is what
-    ``/environment`` records.
+    steps of an earlier Result (``--resume``).
+
+    Parameters
+    ----------
+    outdir : path-like
+        The directory of the two files (it must exist).
+    problem : Problem
+        The problem being solved (``/input``, ``/mesh``).
+    x, y : ndarray
+        The node coordinates along x, (nx+1,), and y, (ny+1,) (m).
+    gap : ndarray
+        The initial gap g at the bottom nodes, (nx+1,) (m).
+    config_text : str or None
+        The config TOML, stored verbatim (None: the problem was made in Python).
+    result : Result, optional
+        Steps to write at once (see :meth:`from_result`).
+    environment : dict, optional
+        What ``/environment`` records (default: this process's,
+        :func:`barcontact.io.hdf5.current_environment`).
+
+    Attributes
+    ----------
+    io_time_s : float
+        The wall time (s) spent writing so far.
     """
 
     def __init__(self, outdir, problem: Problem, x, y, gap, config_text: str | None,
@@ -217,11 +239,13 @@ class ResultsWriter:
 
     def _write_xdmf(self) -> None:
         atomic_write_text(self.xdmf, xdmf_document([g[0] for g in self._grids],
-                                               [g[1] for g in self._grids]))
+                                                   [g[1] for g in self._grids]))
 
     @classmethod
     def from_result(cls, outdir, result: Result, config_text: str | None,
                     environment: dict | None = None) -> "ResultsWriter":
+        """A writer whose files start with the steps of ``result`` (``--resume``);
+        ``result.solve_time_s`` (s) is the running total it continues."""
         return cls(outdir, result.problem, result.x, result.y, result.gap, config_text,
                    result=result, environment=environment)
 
@@ -249,8 +273,9 @@ class ResultsWriter:
 def remove_stale_temporaries(outdir) -> list[Path]:
     """Delete the hidden temporary files (``.results.h5.*.tmp`` etc.) that a killed run
     leaves in OUTDIR; the files they were to replace are intact.  Returns them.  Call it
-    only while holding the OUTDIR lock (:class:`barcontact.io.outdir.Lock`): a live process's
-    temporaries have the same names."""
+    only while holding the OUTDIR lock (:class:`barcontact.io.outdir.Lock`): a live
+    process's temporaries have the same names.  Superseded by
+    :func:`barcontact.io.outdir.remove_temporaries`, which the lock holder calls."""
     gone = []
     for name in (H5_NAME, XDMF_NAME, "summary.json", "contact.csv"):
         for tmp in Path(outdir).glob(f".{name}.*.tmp"):
@@ -283,8 +308,18 @@ def _bisections_at(result: Result, step: int) -> list[dict]:
 def write_result(result: Result, path, config_text: str | None = None) -> None:
     """Write a whole Result to ``path`` (an HDF5 file, replaced atomically).
 
-    The XDMF companion is written beside it only by :class:`ResultsWriter`; call
-    :func:`write_xdmf` for a file written here if you need one.
+    The XDMF companion is written beside it only by :class:`ResultsWriter` and
+    :func:`write_outputs`; call :func:`barcontact.io.xdmf.write_xdmf` for a file
+    written here if you need one.
+
+    Parameters
+    ----------
+    result : Result
+        The history to store (its steps and how it ended).
+    path : path-like
+        The HDF5 file.
+    config_text : str, optional
+        The config TOML, stored verbatim (None: not given).
     """
     path = Path(path)
     with _Replace(path, copy=False) as f:
@@ -299,14 +334,22 @@ def write_outputs(result: Result, outdir, config_text: str | None = None) -> Non
     """Write the OUTDIR files of a finished Result as ``barcontact run`` leaves them:
     results.h5, results.xdmf, contact.csv (if a step converged), then summary.json last,
     each replaced atomically.  For runs made in Python (sweeps); ``barcontact run``
-    itself writes results.h5 step by step with :class:`ResultsWriter`."""
-    from ..text import write_contact_csv, write_summary
+    itself writes results.h5 step by step (:func:`barcontact.io.rundir.run_to_dir`).
 
+    Parameters
+    ----------
+    result : Result
+        The finished history.
+    outdir : path-like
+        An existing directory.
+    config_text : str, optional
+        The config TOML, stored verbatim in results.h5.
+    """
     outdir = Path(outdir)
     write_result(result, outdir / H5_NAME, config_text)
     write_xdmf(outdir / XDMF_NAME, H5_NAME, result.problem.mesh.nx, result.problem.mesh.ny,
                [(int(n), float(t)) for n, t in zip(result.steps, result.times)])
     if result.steps:
-        write_contact_csv(result, outdir / "contact.csv")
-    write_summary(result, outdir / "summary.json")
+        write_contact_csv(result, outdir / CONTACT_NAME)
+    write_summary(result, outdir / SUMMARY_NAME)
 
