@@ -26,7 +26,7 @@ from ..contact.laws import SEPARATED, SLIP, STICK
 from ..fem.grid import Grid
 from ..problem import (Contact, Friction, Geometry, Load, Mesh, Model, Obstacle, Problem,
                        TimeGrid)
-from ..results import atomic_write_text, save_figure
+from ..io.atomic import atomic_write_text, save_figure
 
 # The module docstring's paragraphs after the first are printed into model-validity.md:
 # changing them changes the report.

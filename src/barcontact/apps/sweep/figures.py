@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ...results import save_figure
+from ...io.atomic import save_figure
 from .table import SweepTable, cell, swept_value
 
 

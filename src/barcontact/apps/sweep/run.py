@@ -12,9 +12,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, NamedTuple
 
-from ...config import shorten_path, to_toml
-from ...io.outdir import Lock, open_existing, prepare
-from ...results import atomic_write_text
+from ...config import to_toml
+from ...io.outdir import Lock, check_output_name, open_existing, prepare
+from ...io.atomic import atomic_write_text
 from .engines import DEFAULT_CHUNK, DaskEngine, SerialEngine, import_distributed, make_chunks
 from .errors import SweepError
 from .figures import plot_sweep
@@ -82,17 +82,6 @@ class SweepInterrupted(KeyboardInterrupt):
     def __init__(self, outcome: SweepOutcome, signum: int):
         super().__init__(signum)
         self.outcome, self.signum = outcome, signum
-
-
-def check_output_name(path: Path) -> None:
-    """Refuse (SweepError) an OUTDIR name the system cannot use at all (too long, a
-    file as a parent directory) before anything is solved."""
-    try:
-        os.stat(path)
-    except FileNotFoundError:
-        pass
-    except OSError as exc:
-        raise SweepError(f"output: cannot use {shorten_path(path)} ({exc.strerror})") from None
 
 
 def _open_for_resume(out: Path, record: dict) -> Lock:

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from ...problem import Problem
-from ...results import atomic_write_text
+from ...io.atomic import atomic_write_text
 from .table import metrics
 
 

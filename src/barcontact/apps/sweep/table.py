@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from ...problem import Problem
-from ...results import atomic_write_text
+from ...io.atomic import atomic_write_text
 from .plan import SweepRun
 
 #: sweep.csv columns after ``run_id`` and the swept keys.
