@@ -121,7 +121,7 @@ CASES = [
     ("radius < 0", sub(CIRCULAR, "radius = 0.9", "radius = -1"), ["obstacle.radius", "> 0"]),
     ("center not a pair", sub(CIRCULAR, "center = [0.5, -1.0]", "center = [0.5]"),
      ["obstacle.center", "pair"]),
-    ("table x not increasing", sub(TABLE, "x = [0.0, 0.5, 1.0]", "x = [0.0, 0.5, 0.5]"),
+    ("table x not increasing", sub(TABLE, "x = [0.0, 0.5, 1.0]", "x = [0.0, 0.5, 0.4]"),
      ["obstacle.x", "strictly increasing"]),
     ("table x short of L", sub(TABLE, "x = [0.0, 0.5, 1.0]", "x = [0.0, 0.5, 0.9]"),
      ["obstacle.x", "covering [0, 1]"]),

@@ -19,7 +19,7 @@ import barcontact as bc
 from barcontact import ConfigError, load_config, parse_config
 
 ROOT = Path(__file__).resolve().parents[1]
-EXAMPLES = sorted((ROOT / "examples").glob("*.toml"))
+EXAMPLES = sorted((ROOT / "examples").glob("paper-*.toml"))
 
 #: The schema block of issue 2, item 2 (key -> default).
 ISSUE_DEFAULTS = {

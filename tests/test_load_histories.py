@@ -110,12 +110,14 @@ def test_press_then_slide_example_slips_more_as_the_bar_is_pushed():
     times = np.asarray(res.times)
     hh = p.load.factor(times, p.time.final, p.load.horizontal_history)
     slide = np.flatnonzero(hh > 0)
-    n_slip = [res.zones(k).n_slip for k in slide]
-    press_end = slide[0] - 1
-    # no tangential load while pressing: nothing slides then
-    assert res.zones(press_end).n_contact > 0
+    assert res.zones(slide[0] - 1).n_contact > 0  # pressed onto the foundation
+    zones = [res.zones(k) for k in slide]
+    n_slip = [z.n_slip for z in zones]
     assert all(b >= a for a, b in zip(n_slip, n_slip[1:])), n_slip
-    assert n_slip[-1] > n_slip[0], n_slip
+    assert n_slip[-1] >= n_slip[0] + 3, n_slip
+    for z in zones:  # one slip zone, entering from the left edge of the contact zone
+        assert z.runs[0][0] == "slip" and z.runs[0][1] == z.x_first, z.runs
+        assert [r[0] for r in z.runs] == ["slip", "stick"], z.runs
 
 
 # ------------------------------------------------------------------ load profile
@@ -151,7 +153,7 @@ def test_a_one_point_profile_is_a_constant_factor():
     ([[0.5, 1.0], [0.2, 2.0]], "strictly increasing"),
     ([[0.0, float("nan")]], "finite"),
     ([[0.0, 1.0, 2.0]], "[x, factor]"),
-    ("flat", "list of [x, factor]"),
+    ("flat", "[x, factor] pair"),
 ])
 def test_bad_profile_names_the_key(value, fragment):
     with pytest.raises(ConfigError) as exc:

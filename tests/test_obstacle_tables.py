@@ -44,7 +44,7 @@ def test_file_is_read_relative_to_the_config_folder(tmp_path, monkeypatch):
     assert rc == 0, err
     # The stored problem holds the values: it reads back with the file gone.
     os.remove(tmp_path / "case" / "profile.csv")
-    stored = read_result(out).problem.obstacle
+    stored = read_result(out / "results.h5").problem.obstacle
     assert stored.x == (0.0, 0.5, 1.0) and stored.y == (-0.10, -0.12, -0.08)
     assert cfg.exists()
 
@@ -70,7 +70,7 @@ def test_file_kind_must_be_table(tmp_path):
     ("x,y\n0,a\n1,0\n", "line 2: expected two numbers x,y"),
     ("0,0\n1,nan\n", "line 2: expected finite numbers"),
     ("x,y\n", "at least 2 points"),
-    ("x,y\n0,0\n0.7,0\n0.5,0\n1,0\n", "x is not non-decreasing"),
+    ("x,y\n0,0\n0.7,0\n0.5,0\n1,0\n", "x decreases after x = 0.7"),
     ("x,y\n0,0\n0.5,0\n0.5,0\n0.5,0\n1,0\n", "more than two equal x"),
     ("x,y\n0.1,0\n1,0\n", "covering [0, 1]"),
     ("\xff\xfe", "not UTF-8"),

@@ -16,6 +16,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
+import numpy as np
+
 from .problem import (CONTACT_LAWS, LINEAR_SOLVERS, MODEL_KINDS, OBSTACLE_KINDS, Contact,
                       Friction, Geometry, Load, Material, Mesh, Model, Obstacle, Problem,
                       SolverOptions, TimeGrid)
@@ -178,6 +180,37 @@ def _history() -> Field:
     return Field(check, accepted)
 
 
+def _profile() -> Field:
+    accepted = "a list of at least one [x, factor] pair with x strictly increasing"
+    num = _number()
+
+    def check(key, v):
+        if not isinstance(v, (list, tuple)) or len(v) < 1:
+            _fail(key, accepted, v)
+        pts = []
+        for k, pair in enumerate(v):
+            if not isinstance(pair, (list, tuple)) or len(pair) != 2:
+                _fail(f"{key}[{k}]", "a pair [x, factor]", pair)
+            pts.append(tuple(num.check(f"{key}[{k}]", c) for c in pair))
+        xs = [p[0] for p in pts]
+        if any(b <= a for a, b in zip(xs, xs[1:])):
+            _fail(key, accepted + " (x is not strictly increasing)", v)
+        return tuple(pts)
+
+    return Field(check, accepted)
+
+
+def _file_name() -> Field:
+    accepted = "a file name (a non-empty string)"
+
+    def check(key, v):
+        if not isinstance(v, str) or not v.strip() or "\0" in v:
+            _fail(key, accepted, v)
+        return v
+
+    return Field(check, accepted)
+
+
 #: section → key → (Field, default); a default of REQUIRED must be given by the user.
 REQUIRED = object()
 #: Upper bounds that keep a typo (nx = 1280000) from exhausting memory instead of failing.
@@ -194,6 +227,9 @@ SCHEMA: dict[str, dict[str, tuple[Field, Any]]] = {
         "vertical": (_number(), -20.0),
         "horizontal": (_number(), 0.0),
         "history": (_history(), "ramp"),
+        "vertical_history": (_history(), None),
+        "horizontal_history": (_history(), None),
+        "profile": (_profile(), ()),
     },
     "obstacle": {
         "kind": (_choice(OBSTACLE_KINDS), "planar"),
@@ -202,6 +238,7 @@ SCHEMA: dict[str, dict[str, tuple[Field, Any]]] = {
         "radius": (_number(lo=0), REQUIRED),
         "x": (_number_list(), REQUIRED),
         "y": (_number_list(), REQUIRED),
+        "file": (_file_name(), None),
     },
     "contact": {
         "stiffness": (_number(lo=0, lo_open=False), 100.0),
@@ -219,7 +256,111 @@ SCHEMA: dict[str, dict[str, tuple[Field, Any]]] = {
     "model": {"kind": (_choice(MODEL_KINDS), "bar")},
 }
 #: Which obstacle keys each kind uses.
-OBSTACLE_KEYS = {"planar": ("level",), "circular": ("center", "radius"), "table": ("x", "y")}
+OBSTACLE_KEYS = {"planar": ("level",), "circular": ("center", "radius"),
+                 "table": ("x", "y", "file")}
+TABLE_ORDER = "x strictly increasing except for steps (at most two equal x in a row)"
+
+
+def check_table(key: str, xs, length: float | None = None) -> None:
+    """Raise ConfigError, naming ``key``, unless the obstacle table abscissae ``xs`` (m)
+    are non-decreasing with at most two equal values in a row (a step) and, when
+    ``length`` (m) is given, cover [0, length]."""
+    x = np.asarray(xs, dtype=float)
+    d = np.diff(x)
+    flat = d == 0
+    triple = flat[:-1] & flat[1:]
+    if np.any(d < 0):
+        raise ConfigError(f"{key}: expected {TABLE_ORDER}, got {_show(list(xs))} (x "
+                          f"decreases after x = {x[:-1][np.argmax(d < 0)]:g})")
+    if np.any(triple):
+        raise ConfigError(f"{key}: expected {TABLE_ORDER}; more than two equal x at "
+                          f"x = {x[1:-1][np.argmax(triple)]:g}")
+    if length is not None and (x[0] > 0.0 or x[-1] < length):
+        raise ConfigError(f"{key}: expected values covering [0, {length:g}] (the bar), got "
+                          f"[{x[0]:g}, {x[-1]:g}]")
+
+
+def _read_table_text(path: Path) -> str:
+    """The UTF-8 text of an obstacle file: a regular file of at most MAX_CONFIG_BYTES,
+    opened non-blocking so that a FIFO cannot hang the run."""
+    shown = shorten_path(path)
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)
+    except FileNotFoundError:
+        raise ConfigError(f"obstacle.file: no such file: {shown}") from None
+    except OSError as exc:
+        raise ConfigError(f"obstacle.file: cannot read {shown} ({exc.strerror})") from None
+    if not stat.S_ISREG(os.fstat(fd).st_mode):  # a directory, a FIFO, a device
+        os.close(fd)
+        raise ConfigError(f"obstacle.file: {shown} is not a regular file")
+    with os.fdopen(fd, "rb") as fh:
+        try:
+            data = fh.read(MAX_CONFIG_BYTES + 1)
+        except OSError as exc:
+            raise ConfigError(f"obstacle.file: cannot read {shown} ({exc.strerror})") from None
+    if len(data) > MAX_CONFIG_BYTES:
+        raise ConfigError(f"obstacle.file: {shown} is larger than {MAX_CONFIG_BYTES // 2**20} MiB")
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(f"obstacle.file: {shown} is not UTF-8 text (byte {exc.start})") from None
+
+
+def _table_row(shown: str, n: int, line: str) -> tuple[float, float]:
+    cells = line.split(",")
+    try:
+        pair = tuple(float(c) for c in cells)
+    except ValueError:
+        pair = ()
+    if len(pair) != 2:
+        raise ConfigError(f"obstacle.file: {shown}, line {n}: expected two numbers x,y, "
+                          f"got {_show(line)}")
+    if not all(math.isfinite(v) and (v == 0.0 or MIN_MAGNITUDE <= abs(v) <= MAX_MAGNITUDE)
+               for v in pair):
+        raise ConfigError(f"obstacle.file: {shown}, line {n}: expected finite numbers of "
+                          f"magnitude in [{MIN_MAGNITUDE:g}, {MAX_MAGNITUDE:g}] or 0, "
+                          f"got {_show(line)}")
+    return pair
+
+
+def read_obstacle_file(name: str | Path, base_dir: str | Path | None = None,
+                       length: float | None = None) -> tuple[tuple[float, ...], tuple[float, ...]]:
+    """The points of an obstacle table from a CSV file.
+
+    Parameters
+    ----------
+    name : str or Path
+        The file; a relative name is taken relative to ``base_dir`` (the config file's
+        folder), or to the working directory when ``base_dir`` is None.
+    base_dir : str or Path, optional
+    length : float, optional
+        L (m): the table must cover [0, L].
+
+    Returns
+    -------
+    x, y : tuple of float
+        The abscissae (m), non-decreasing with at most two equal in a row, and Ψ there (m).
+
+    Two comma-separated numbers x,y a line; an optional first line ``x,y`` (any case);
+    blank lines are skipped.  Every problem raises ConfigError naming ``obstacle.file``.
+    """
+    path = Path(base_dir if base_dir is not None else ".") / Path(name)
+    shown = shorten_path(path)
+    rows, header_allowed = [], True
+    for n, line in enumerate(_read_table_text(path).splitlines(), start=1):
+        if not line.strip():
+            continue
+        if header_allowed and [c.strip().lower() for c in line.split(",")] == ["x", "y"]:
+            header_allowed = False
+            continue
+        header_allowed = False
+        rows.append(_table_row(shown, n, line))
+    if len(rows) < 2:
+        raise ConfigError(f"obstacle.file: {shown}: expected at least 2 points x,y, "
+                          f"got {len(rows)}")
+    xs, ys = (tuple(c) for c in zip(*rows))
+    check_table("obstacle.file", xs, length)
+    return xs, ys
 
 
 def _suggest(name: str, options) -> str:
@@ -259,8 +400,22 @@ def _section(data: dict, name: str) -> dict:
     return raw
 
 
-def parse_config(data: dict) -> Problem:
-    """Validate a TOML-like dict and build the Problem.  Raises ConfigError."""
+def _unused_table_keys(raw: dict) -> set:
+    """A table obstacle takes its points from ``file`` or from ``x`` and ``y``."""
+    if "file" not in raw:
+        return {"file"}
+    if "x" in raw or "y" in raw:
+        raise ConfigError("obstacle.file: expected either file or x and y, not both; "
+                          "remove obstacle.x and obstacle.y, or obstacle.file")
+    return {"x", "y"}
+
+
+def parse_config(data: dict, base_dir: str | Path | None = None) -> Problem:
+    """Validate a TOML-like dict and build the Problem.  Raises ConfigError.
+
+    base_dir: the folder that a relative ``obstacle.file`` is read from (the config
+    file's folder); None means the working directory.
+    """
     if not isinstance(data, dict):
         raise ConfigError(f"config: expected a table, got {_show(data)}")
     for name in data:
@@ -290,6 +445,8 @@ def parse_config(data: dict) -> Problem:
                     raise ConfigError(
                         f"obstacle.{_name(key)}: not used by kind = \"{kind}\"; accepted: "
                         f"{', '.join(sorted(allowed))}{hint}")
+            if kind == "table":
+                allowed -= _unused_table_keys(raw)
         vals = {}
         if sec == "obstacle":
             vals["kind"] = kind
@@ -316,16 +473,14 @@ def parse_config(data: dict) -> Problem:
                           f"{mesh['nx']} * {mesh['ny']} = {mesh['nx'] * mesh['ny']}")
     geo = Geometry(**values["geometry"])
     obst = values["obstacle"]
-    if obst["kind"] == "table":
+    if obst["kind"] == "table" and "file" in obst:
+        obst["x"], obst["y"] = read_obstacle_file(obst.pop("file"), base_dir, geo.length)
+    elif obst["kind"] == "table":
         xs, ys = obst["x"], obst["y"]
         if len(xs) != len(ys):
             raise ConfigError(f"obstacle.y: expected as many values as obstacle.x ({len(xs)}), "
                               f"got {len(ys)}")
-        if any(b <= a for a, b in zip(xs, xs[1:])):
-            raise ConfigError(f"obstacle.x: expected strictly increasing values, got {_show(list(xs))}")
-        if xs[0] > 0.0 or xs[-1] < geo.length:
-            raise ConfigError(f"obstacle.x: expected values covering [0, {geo.length:g}] "
-                              f"(the bar), got [{xs[0]:g}, {xs[-1]:g}]")
+        check_table("obstacle.x", xs, geo.length)
     return Problem(
         geometry=geo,
         material=Material(**values["material"]),
@@ -401,11 +556,14 @@ def read_toml(path: str | Path) -> dict:
     return loads_toml(read_config_text(path), str(path))
 
 
-def parse_config_text(text: str, source: str = "config") -> Problem:
-    """Parse and validate config TOML text; ``source`` names it in errors."""
-    return parse_config(loads_toml(text, source))
+def parse_config_text(text: str, source: str = "config",
+                      base_dir: str | Path | None = None) -> Problem:
+    """Parse and validate config TOML text; ``source`` names it in errors, ``base_dir``
+    is the folder of a relative ``obstacle.file`` (see :func:`parse_config`)."""
+    return parse_config(loads_toml(text, source), base_dir)
 
 
 def load_config(path: str | Path) -> Problem:
-    """Read and validate a TOML config file; returns the Problem (raises ConfigError)."""
-    return parse_config(read_toml(path))
+    """Read and validate a TOML config file; returns the Problem (raises ConfigError).
+    A relative ``obstacle.file`` is read from the config file's folder."""
+    return parse_config(read_toml(path), Path(path).parent)

@@ -91,6 +91,11 @@ class Load:
     body_x, body_y: optional volume forces b(x, y) (N/m³) in x (on u) and in y (on w),
         vectorised callables of (x, y); used by manufactured solutions.  They follow the
         same history factor.
+    vertical_history, horizontal_history: the history of f and of q alone, in the forms
+        of ``history``; None (the default) means ``history``.
+    profile: (x (m), factor) pairs with strictly increasing x: f and q at the top node
+        x_i are scaled by the piecewise-linear φ(x_i), held constant outside the pairs;
+        empty (the default) means φ ≡ 1.
     """
 
     vertical: float = -20.0
@@ -98,15 +103,20 @@ class Load:
     history: str | tuple[tuple[float, float], ...] = "ramp"
     body_x: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None
     body_y: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = None
+    vertical_history: str | tuple[tuple[float, float], ...] | None = None
+    horizontal_history: str | tuple[tuple[float, float], ...] | None = None
+    profile: tuple[tuple[float, float], ...] = ()
 
-    def factor(self, t: np.ndarray | float, final_time: float) -> np.ndarray:
-        """The load factor (dimensionless) at time(s) t (s)."""
+    def factor(self, t: np.ndarray | float, final_time: float, history=None) -> np.ndarray:
+        """The load factor (dimensionless) at time(s) t (s) of ``history`` (default:
+        ``self.history``)."""
         t = np.asarray(t, dtype=float)
-        if self.history == "ramp":
+        history = self.history if history is None else history
+        if history == "ramp":
             return t / final_time
-        if self.history == "constant":
+        if history == "constant":
             return np.ones_like(t)
-        pts = np.asarray(self.history, dtype=float)
+        pts = np.asarray(history, dtype=float)
         return np.interp(t, pts[:, 0], pts[:, 1])
 
 
@@ -116,7 +126,8 @@ class Obstacle:
 
     kind: ``"planar"`` (Ψ = level), ``"circular"`` (upper arc of the circle with
     ``center`` (m) and ``radius`` (m)), ``"table"`` (piecewise linear through the points
-    ``x``, ``y`` (m), which must cover [0, L]).
+    ``x``, ``y`` (m), which must cover [0, L]; x is non-decreasing, and two equal x in a
+    row make a step, where the upper of the two y holds).
     """
 
     kind: str = "planar"

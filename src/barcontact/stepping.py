@@ -10,7 +10,7 @@ from typing import Callable
 
 import numpy as np
 
-from .fem.assembly import nominal_load
+from .fem.assembly import load_parts, nominal_load
 from .solvers.condensed import FastPath
 from .contact.laws import classify, law_weights, normal_pressure, penetration
 from .solvers.linalg import make_solver
@@ -42,6 +42,7 @@ class Discretization:
         free = grid.free_dofs
         self.n_free = free.size
         self.F_nominal = nominal_load(problem, grid, model.volume_load)
+        self.load_parts = load_parts(problem, grid, model.volume_load)
         # Free-DOF positions of the bottom u and of w, nodes 1..nx (node 0 is clamped).
         pos = np.full(grid.n_dofs, -1)
         pos[free] = np.arange(free.size)
@@ -103,8 +104,10 @@ class Discretization:
 
     def load(self, t: float) -> np.ndarray:
         """Free part of the load vector at time t (s)."""
-        fac = float(self.problem.load.factor(t, self.problem.time.final))
-        return fac * self.F_nominal[self.grid.free_dofs]
+        load, final, free = self.problem.load, self.problem.time.final, self.grid.free_dofs
+        if self.load_parts is None:
+            return float(load.factor(t, final)) * self.F_nominal[free]
+        return sum(float(load.factor(t, final, h)) * F[free] for h, F in self.load_parts)
 
     def full_displacement(self, d_free: np.ndarray) -> np.ndarray:
         d = np.zeros(self.grid.n_dofs)

@@ -174,7 +174,7 @@ def cmd_run(args) -> int:
 
     log = logging.getLogger("barcontact.run")
     text = read_config_text(args.config)
-    problem = parse_config_text(text, str(args.config))
+    problem = parse_config_text(text, str(args.config), Path(args.config).parent)
     check_memory(problem)  # before OUTDIR is touched
     out: Path = args.output
     check_output_name(out)

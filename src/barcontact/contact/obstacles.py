@@ -1,9 +1,12 @@
-"""The foundation y = Ψ(x) and the vertical gap g = −h − Ψ (MODEL-NOTES.md)."""
+"""The foundation y = Ψ(x) and the vertical gap g = −h − Ψ (docs/model.md)."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
+from ..config import check_table, read_obstacle_file
 from ..problem import Obstacle
 
 
@@ -18,7 +21,7 @@ def surface(obstacle: Obstacle, x: np.ndarray) -> np.ndarray:
         # The upper arc only: the bar comes from above.
         return np.where(s >= 0.0, yc + np.sqrt(np.clip(s, 0.0, None)), np.nan)
     if obstacle.kind == "table":
-        return np.interp(x, np.asarray(obstacle.x), np.asarray(obstacle.y))
+        return _table(obstacle, x)
     raise ValueError(f"obstacle.kind: unknown {obstacle.kind!r}")
 
 
@@ -27,3 +30,45 @@ def gap(obstacle: Obstacle, x: np.ndarray, half_thickness: float) -> np.ndarray:
     foundation; +inf where there is no obstacle, so that (−w − g)₊ = 0 there."""
     psi = surface(obstacle, x)
     return np.where(np.isnan(psi), np.inf, -half_thickness - psi)
+
+
+def _table(obstacle: Obstacle, x: np.ndarray) -> np.ndarray:
+    """Ψ(x) (m) of a table: piecewise linear, constant outside, and at a step
+    x_k = x_{k+1} the upper value max(y_k, y_{k+1})."""
+    xp, yp = np.asarray(obstacle.x, dtype=float), np.asarray(obstacle.y, dtype=float)
+    check_table("obstacle.x", xp)  # a Problem built in Python is not checked elsewhere
+    steps = np.flatnonzero(np.diff(xp) == 0)
+    if steps.size == 0:
+        return np.interp(x, xp, yp)
+    # np.interp leaves repeated abscissae unspecified: interpolate on the interval that
+    # starts at the last x_j <= x, which is never of zero width inside the table.
+    j = np.clip(np.searchsorted(xp, x, side="right") - 1, 0, xp.size - 2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        y = yp[j] + (x - xp[j]) / (xp[j + 1] - xp[j]) * (yp[j + 1] - yp[j])
+    y = np.where(x <= xp[0], yp[0], np.where(x >= xp[-1], yp[-1], y))
+    # At the step the upper value: the foundation is met at its higher edge, the
+    # conservative reading for contact.
+    for k in steps:
+        y = np.where(x == xp[k], max(yp[k], yp[k + 1]), y)
+    return y
+
+
+def from_file(path: str | Path, length: float | None = None) -> Obstacle:
+    """A ``"table"`` obstacle whose points are read from a CSV file.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file (two columns x,y in m, an optional header line ``x,y``); a relative path
+        is taken from the working directory.
+    length : float, optional
+        L (m): check that the table covers [0, L].
+
+    Returns
+    -------
+    Obstacle
+        ``kind = "table"`` with the values of the file (the file is not needed later).
+        Errors raise ConfigError naming ``obstacle.file``.
+    """
+    x, y = read_obstacle_file(path, None, length)
+    return Obstacle(kind="table", x=x, y=y)

@@ -7,7 +7,8 @@ import scipy.sparse as sp
 
 from .element import element_stiffness, shape_M, shape_N
 from .grid import Grid
-from ..problem import Problem
+from ..config import SCHEMA
+from ..problem import Load, Problem
 
 
 def scatter(Ke: np.ndarray, dofs: np.ndarray, n_dofs: int) -> sp.csr_matrix:
@@ -69,11 +70,53 @@ def nominal_load(problem: Problem, grid: Grid, volume_load=body_load) -> np.ndar
 
     Uniform top tractions give trapezoidal (= consistent) nodal loads: f on the vertical
     DOFs of the top (w for the bar, v(x, h) in plane strain), q on the top u nodes
-    (paper's (f(t), v)_X).  ``volume_load`` assembles the model's body forces.
+    (paper's (f(t), v)_X).  With ``load.profile`` the nodal loads are f φ(x_i) ω_i and
+    q φ(x_i) ω_i (nodal values of φ times the trapezoidal weights ω_i: the profile
+    values stay linear parameters of the load).  ``volume_load`` assembles the model's
+    body forces.
     """
+    weights = top_weights(problem.load, grid)
     F = np.zeros(grid.n_dofs)
-    F[grid.top_vertical_dofs] += grid.line_weights * problem.load.vertical
-    F[grid.top_u_dofs] += grid.line_weights * problem.load.horizontal
+    F[grid.top_vertical_dofs] += weights * problem.load.vertical
+    F[grid.top_u_dofs] += weights * problem.load.horizontal
     if problem.load.body_x is not None or problem.load.body_y is not None:
         F += volume_load(grid, problem.load.body_x, problem.load.body_y)
     return F
+
+
+def top_weights(load: Load, grid: Grid) -> np.ndarray:
+    """φ(x_i) ω_i (m) at the top nodes: the trapezoidal weights ω_i times the nodal
+    values of ``load.profile`` (ω_i alone, untouched, without a profile).  A bad profile
+    raises the config's ConfigError."""
+    if not load.profile:
+        return grid.line_weights
+    pts = np.asarray(SCHEMA["load"]["profile"][0].check("load.profile", load.profile))
+    return grid.line_weights * np.interp(grid.x, pts[:, 0], pts[:, 1])
+
+
+def load_parts(problem: Problem, grid: Grid, volume_load=body_load):
+    """The nominal load (N per unit depth, all DOFs) split by history, or None when
+    every part follows ``load.history`` (then :func:`nominal_load` is the whole load).
+
+    Returns
+    -------
+    list of (history, ndarray) or None
+        The vertical traction with ``load.vertical_history``, the horizontal one with
+        ``load.horizontal_history``, and the body loads (if any) with ``load.history``;
+        a history of None means ``load.history``.  A bad history raises ConfigError.
+    """
+    load = problem.load
+    hist = {}
+    for key in ("vertical_history", "horizontal_history"):
+        h = getattr(load, key)
+        hist[key] = None if h is None else SCHEMA["load"][key][0].check(f"load.{key}", h)
+    if all(h is None or h == load.history for h in hist.values()):
+        return None
+    weights = top_weights(load, grid)
+    F_v, F_h = np.zeros(grid.n_dofs), np.zeros(grid.n_dofs)
+    F_v[grid.top_vertical_dofs] = weights * load.vertical
+    F_h[grid.top_u_dofs] = weights * load.horizontal
+    parts = [(hist["vertical_history"], F_v), (hist["horizontal_history"], F_h)]
+    if load.body_x is not None or load.body_y is not None:
+        parts.append((None, volume_load(grid, load.body_x, load.body_y)))
+    return parts

@@ -48,6 +48,10 @@ _SECTIONS = {"geometry": Geometry, "material": Material, "mesh": Mesh, "load": L
              "obstacle": Obstacle, "contact": Contact, "friction": Friction,
              "time": TimeGrid, "solver": SolverOptions, "model": Model}
 _UNSTORABLE = ("body_x", "body_y")  # callables: not stored (see problem_to_dict)
+#: Fields stored only when they differ from their default, so that the problem_json of
+#: a problem that does not use them reads byte for byte as before they existed.
+_STORED_IF_SET = {("load", "vertical_history"): None, ("load", "horizontal_history"): None,
+                  ("load", "profile"): ()}
 
 
 log = logging.getLogger(__name__)
@@ -79,6 +83,8 @@ def problem_to_dict(problem: Problem) -> dict:
             if f.name in _UNSTORABLE:
                 if v is not None:
                     out["body_loads_dropped"] = True
+                continue
+            if (sec, f.name) in _STORED_IF_SET and v == _STORED_IF_SET[sec, f.name]:
                 continue
             vals[f.name] = v
         out[sec] = json.loads(json.dumps(vals))  # tuples -> lists
