@@ -166,3 +166,10 @@ def test_bad_profile_from_python_raises_the_config_message():
     p = bc.Problem(load=bc.Load(profile=((0.5, 1.0), (0.2, 2.0))), mesh=bc.Mesh(4, 2))
     with pytest.raises(ConfigError, match=r"^load\.profile: expected .*strictly increasing"):
         bc.solve(p)
+
+
+def test_a_stored_results_file_from_before_reads_with_the_defaults():
+    from barcontact.io.hdf5 import read_result
+
+    load = read_result(ROOT / "tests" / "data" / "results-v1.h5").problem.load
+    assert (load.vertical_history, load.horizontal_history, load.profile) == (None, None, ())
