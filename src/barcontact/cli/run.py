@@ -49,7 +49,7 @@ def cmd_run(args) -> ExitCode:
     from ..io.rundir import run_to_dir
 
     text = read_config_text(args.config)
-    problem = parse_config_text(text, str(args.config))
+    problem = parse_config_text(text, str(args.config), Path(args.config).parent)
     if args.resume and args.overwrite:
         raise UsageError("--resume and --overwrite exclude each other")
     total = problem.time.steps

@@ -151,15 +151,28 @@ def check_size(lists: dict[str, list], zip_: bool) -> None:
                           f"per sweep; sweep fewer values, or split the sweep")
 
 
-def build_runs(base: dict, lists: dict[str, list], zip_: bool = False) -> list[SweepRun]:
+def build_runs(base: dict, lists: dict[str, list], zip_: bool = False,
+               base_dir: Path | None = None) -> list[SweepRun]:
     """Expand and validate: each run's Problem through parse_config (raises ConfigError);
-    run ids are the zero-padded indices, at least three digits."""
+    run ids are the zero-padded indices, at least three digits.  base_dir: the folder a
+    relative ``obstacle.file`` is read from (the config's)."""
     combos = expand(lists, zip_)
     width = max(3, len(str(len(combos) - 1)))
     runs = []
     for i, values in enumerate(combos):
-        runs.append(SweepRun(f"{i:0{width}d}", values, parse_config(merged_config(base, values))))
+        problem = parse_config(merged_config(base, values), base_dir)
+        runs.append(SweepRun(f"{i:0{width}d}", values, problem))
     return runs
+
+
+def _anchor_obstacle_file(base: dict, folder: Path) -> None:
+    """Make a relative ``obstacle.file`` absolute, from the config's folder, so that each
+    run's config.toml under runs/<id>/ still names the same file."""
+    obstacle = base.get("obstacle")
+    if isinstance(obstacle, dict) and isinstance(obstacle.get("file"), str):
+        path = Path(obstacle["file"])
+        if not path.is_absolute():
+            obstacle["file"] = str((folder / path).resolve())
 
 
 def plan(config: Path, sets: list[str], zip_flag: bool) -> SweepPlan:
@@ -181,6 +194,7 @@ def plan(config: Path, sets: list[str], zip_flag: bool) -> SweepPlan:
         key given twice, nothing to sweep, a bad value, too many runs) raises ConfigError.
     """
     base = read_toml(config)
+    _anchor_obstacle_file(base, Path(config).parent)
     lists, zip_ = sweep_table(base)
     seen = set()
     for arg in sets:
@@ -195,7 +209,8 @@ def plan(config: Path, sets: list[str], zip_flag: bool) -> SweepPlan:
                           "table in the config")
     check_swept_values(lists)
     check_size(lists, zip_)
-    return SweepPlan(base, list(lists), zip_, build_runs(base, lists, zip_))
+    return SweepPlan(base, list(lists), zip_,
+                     build_runs(base, lists, zip_, Path(config).parent))
 
 
 def manifest(config: Path, sweep: SweepPlan) -> dict:
