@@ -78,7 +78,7 @@ def _random_branch(n, c, r, rng, stick_frac=0.4, contact_frac=0.7, lam=100.0, mu
     a = np.where(stick, c * r, 0.0)
     bb = np.where(slip, c * mu * s * lam, 0.0)   # −c μ s dp/dw with dp/dw = −λ
     g = np.where(stick, 0.0, c)
-    return NodeJacobian(h=h, a=a, bb=bb, g=g)
+    return NodeJacobian(w_w=h, xi_u=a, xi_w=bb, xi_xi=g)
 
 
 def _dense_J(lin, jac):
@@ -103,7 +103,7 @@ def test_condensed_matrix_base_and_woodbury(seed):
     np.testing.assert_allclose(x, np.linalg.solve(_dense_J(lin, jac0), b), rtol=0, atol=1e-10 * np.abs(x).max())
     # A few nodes change branch: Woodbury, no new factorisation.
     jac1 = _random_branch(n, ln.c, ln.r, rng)
-    for name in ("h", "a", "bb", "g"):
+    for name in ("w_w", "xi_u", "xi_w", "xi_xi"):
         v = getattr(jac1, name)
         v[4:] = getattr(jac0, name)[4:]
     x = lin.solve(jac1, b)
@@ -117,7 +117,7 @@ def test_condensed_matrix_base_and_woodbury(seed):
     xr = np.linalg.solve(_dense_J(lin, jac2), b)
     assert np.abs(x - xr).max() <= 1e-10 * np.abs(xr).max()
     # All separated: the shared Cholesky factor of S.
-    jac3 = NodeJacobian(h=np.zeros(n), a=np.zeros(n), bb=np.zeros(n), g=ln.c.copy())
+    jac3 = NodeJacobian(w_w=np.zeros(n), xi_u=np.zeros(n), xi_w=np.zeros(n), xi_xi=ln.c.copy())
     lin.max_rank = 0
     x = lin.solve(jac3, b)
     xr = np.linalg.solve(_dense_J(lin, jac3), b)

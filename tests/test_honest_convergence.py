@@ -69,7 +69,7 @@ def test_hard_cap_beats_any_floor():
     import scipy.sparse as sp
 
     line = bc.solvers.newton.ContactLine(uf=np.array([0]), wf=np.array([1]), c=np.ones(1),
-                                 g=np.zeros(1), stiffness=1.0, mu=0.0, r=np.ones(1))
+                                 gap=np.zeros(1), stiffness=1.0, mu=0.0, r=np.ones(1))
     s = StepSolver(sp.identity(2, format="csr"), line, None, 1e-10, 5)
     rep = NewtonReport(converged=False)
     # ‖G‖ = 0.5 relative, floor 10 relative: not a solution.

@@ -13,7 +13,7 @@ import numpy as np
 from .fem.assembly import nominal_load
 from .solvers.condensed import FastPath
 from .contact.laws import classify, law_weights, normal_pressure, penetration
-from .solvers.linalg import make_solver
+from .solvers.linalg import LINEAR_OPTIONS, back_end_for
 from .fem.models import bottom_u_diagonal, model_for
 from .solvers.newton import ContactLine, NewtonReport, StepSolver
 from .solvers.signorini import SignoriniLine, SignoriniStepSolver, penetration_tolerance
@@ -57,8 +57,8 @@ class Discretization:
         # r_i = κ K_ii / c_i makes c_i r_i the diagonal stiffness of the bottom u DOF,
         # so the stick rows of the Newton matrix are scaled like the equilibrium rows.
         r = problem.solver.augmentation * k_diag / c
-        line = dict(uf=uf, wf=wf, c=c, g=self.g_all[nodes], stiffness=problem.contact.stiffness,
-                    mu=problem.friction.coefficient, r=r)
+        line = dict(uf=uf, wf=wf, c=c, gap=self.g_all[nodes],
+                    stiffness=problem.contact.stiffness, mu=problem.friction.coefficient, r=r)
         if self.signorini:
             # ρ_i scaled like r_i, on the vertical DOF's diagonal stiffness.
             rho = problem.solver.augmentation * self.K.diagonal()[wf] / c
@@ -135,11 +135,27 @@ def record_step(disc: Discretization, n: int, t: float, X: np.ndarray,
     )
 
 
+def fast_path_applies(problem: Problem) -> bool:
+    """True when ``problem`` runs on the condensed fast path: its ``solver.linear`` asks
+    for it where it applies (``linalg.LINEAR_OPTIONS``: ``"direct"``), the model is the
+    bar (the fast diagonalisation is the bar's) and the law a penalty (Signorini adds
+    the pressure unknowns).
+
+    Parameters
+    ----------
+    problem : Problem
+
+    Returns
+    -------
+    bool
+    """
+    return (LINEAR_OPTIONS[problem.solver.linear].fast_path and problem.model.kind == "bar"
+            and problem.contact.law != "signorini")
+
+
 def uses_fast_path(disc: Discretization) -> bool:
-    """The condensed fast path serves ``linear = "direct"`` for the bar model with a
-    penalty law; its fast diagonalisation is the bar's, and Signorini adds unknowns."""
-    return (disc.problem.solver.linear == "direct" and disc.model.kind == "bar"
-            and not disc.signorini)
+    """:func:`fast_path_applies` to the problem of ``disc``."""
+    return fast_path_applies(disc.problem)
 
 
 #: Dense (2 nx)² arrays the fast path holds at its peak: S, the Cholesky factor of S, the
@@ -176,9 +192,7 @@ def memory_estimate(problem: Problem) -> tuple[str, float, float]:
     n_eq = dofs * (nx + 1) * (ny + 1) + (nx + 1)
     history = 8.0 * 6 * (nx + 1) * (ny + 1) * problem.time.steps
     sparse = 2 * 16.0 * n_eq * 2 * 2 * (dofs * (ny + 2) + 1) + history
-    fast = problem.solver.linear == "direct" and problem.model.kind == "bar" \
-        and problem.contact.law != "signorini"
-    if not fast:
+    if not fast_path_applies(problem):
         return "sparse", sparse, sparse
     return "fast", FAST_PATH_COPIES * 8.0 * (2 * nx) ** 2 + history, sparse
 
@@ -205,23 +219,35 @@ def check_memory(problem: Problem) -> None:
 
 
 def make_step_solver(disc: Discretization, shared=None):
-    """The step solver of ``problem.solver.linear``: ``direct`` is the condensed fast
-    path (docs/solver.md); ``plain`` and ``cgs-ilu`` run the full Newton on the assembled
-    Newton matrix.  ``shared`` (from ``solve_many``) reuses S across problems."""
+    """The step solver of ``problem.solver.linear`` (the table ``linalg.LINEAR_OPTIONS``).
+
+    Parameters
+    ----------
+    disc : Discretization
+    shared : condensed.FastShared, optional
+        The fast path's set-up shared across problems (``solve_many``); by default
+        ``disc.fast_shared``.
+
+    Returns
+    -------
+    FastPath, SignoriniStepSolver or StepSolver
+        Each with ``solve(X0, F, u_prev) -> (X, NewtonReport)``: the condensed fast path
+        where it applies (:func:`fast_path_applies`), else the full Newton on the
+        assembled Newton matrix with the option's back end.
+
+    Raises
+    ------
+    ConfigError
+        When the run would need more memory than is available (:func:`check_memory`).
+    """
     check_memory(disc.problem)
     opts = disc.problem.solver
-    if disc.signorini:
-        # The rigid law carries p as an unknown; it runs on the assembled Newton matrix
-        # ("direct" then means the sparse LU of "plain").
-        linear = "plain" if opts.linear == "direct" else opts.linear
-        return SignoriniStepSolver(disc.K, disc.line, make_solver(linear), opts.tolerance,
-                                   opts.max_iterations)
     if uses_fast_path(disc):
         return FastPath(disc, opts, shared if shared is not None else disc.fast_shared)
-    # The fast path's fast diagonalisation is the bar's; plane strain uses sparse LU.
-    linear = "plain" if opts.linear == "direct" else opts.linear
-    return StepSolver(disc.K, disc.line, make_solver(linear), opts.tolerance,
-                      opts.max_iterations)
+    # The rigid law carries p as an unknown on the assembled Newton matrix.
+    cls = SignoriniStepSolver if disc.signorini else StepSolver
+    return cls(disc.K, disc.line, back_end_for(opts.linear), opts.tolerance,
+               opts.max_iterations)
 
 
 def run(problem: Problem, on_step: Callable[[StepRecord], None] | None = None,

@@ -33,7 +33,7 @@ from .blas import single_blas_thread
 from ..contact.laws import friction_projection, normal_pressure
 from ..fem.fastdiag import StripOperator
 from .linalg import LinearSolverError
-from .newton import EPS, ROUNDING, ContactLine, NewtonReport, StepSolver
+from .newton import EPS, ROUNDING, ContactLine, Evaluation, NewtonReport, StepSolver
 
 
 #: Dense systems up to this size run with one BLAS thread (_blas.py): below it the thread
@@ -57,15 +57,39 @@ def _nothing():
 
 @dataclass
 class NodeJacobian:
-    """The contact part of the Newton matrix, per contact node i (condensed layout):
+    """The contact part of the Newton matrix, per contact node i (condensed layout),
+    each an array over the contact nodes, named ``<row>_<column>``:
 
-    h: the (w_i, w_i) term −c dp/dw; a, bb, g: the ξ_i row −c dP/dΔu, −c dP/dw, c(1 − dP/dξ).
-    The equilibrium rows also carry the constant −c on (u_i, ξ_i)."""
+    w_w: the (w_i, w_i) entry −c_i dp/dw (the penalty spring, N/m² per unit depth);
+    xi_u, xi_w, xi_xi: the ξ_i row's entries −c_i dP/dΔu, −c_i dP/dw and c_i (1 − dP/dξ)
+    (dP/dξ = 1 on stick makes xi_xi = 0 there).  The equilibrium rows also carry the
+    constant −c_i on (u_i, ξ_i), which is not stored.
+    """
 
-    h: np.ndarray
-    a: np.ndarray
-    bb: np.ndarray
-    g: np.ndarray
+    w_w: np.ndarray
+    xi_u: np.ndarray
+    xi_w: np.ndarray
+    xi_xi: np.ndarray
+
+
+@dataclass
+class _Evaluated:
+    """What the last ``CondensedStepSolver.evaluate`` computed, so that ``scales`` at the
+    same iterate reuses it instead of recomputing."""
+
+    #: The iterate object evaluated, and a copy of its values (it might be changed in
+    #: place afterwards); ``matches`` needs both.
+    X: np.ndarray
+    X_values: np.ndarray
+    #: ‖G(X)‖ (N per unit depth).
+    residual_norm: float
+    #: λ_nc of that evaluation, and the pressure p(w) it gave (N/m², or N/m nodal).
+    stiffness: float
+    pressure: np.ndarray
+
+    def matches(self, X: np.ndarray) -> bool:
+        """True when X is the evaluated iterate, unchanged."""
+        return self.X is X and np.array_equal(self.X_values, X)
 
 
 @dataclass
@@ -117,8 +141,8 @@ class CondensedNewtonMatrix:
         """Make σ (given by its node rows ``jac``) the base branch and factorise it."""
         t0 = time.perf_counter()
         n, S, c = self.n, self.S, self.c
-        g0, a0, bb0 = jac.g, jac.a, jac.bb
-        stick = g0 == 0.0
+        xx0, a0, bb0 = jac.xi_xi, jac.xi_u, jac.xi_w
+        stick = xx0 == 0.0
         if np.any(stick & ((a0 == 0.0) | (bb0 != 0.0))):
             raise LinearSolverError("fast path: a node row with dP/dξ = 1 and no Δu term")
         T = np.flatnonzero(stick)
@@ -126,19 +150,19 @@ class CondensedNewtonMatrix:
         R = np.concatenate([N, n + np.arange(n)])
         # Free the previous base first: at nx = 2048 each of these is ~100 MiB.
         self._fac = self._zbuf = self.S_RT = self.S_T = None
-        trivial = not T.size and not np.any(jac.h) and not np.any(a0) and not np.any(bb0)
+        trivial = not T.size and not np.any(jac.w_w) and not np.any(a0) and not np.any(bb0)
         if trivial and self.shared is not None:
             # Every node separated: the reduced matrix is S itself, factorised once per
             # geometry + material + mesh (FastShared).
             self._fac = ("chol", (self.shared.cholesky(),))
         else:
-            self._fac = self._factor_reduced(S, R, N, c[N] * a0[N] / g0[N], c[N] * bb0[N] / g0[N],
-                                             jac.h)
+            self._fac = self._factor_reduced(S, R, N, c[N] * a0[N] / xx0[N], c[N] * bb0[N] / xx0[N],
+                                             jac.w_w)
         self.T, self.N, self.R = T, N, R
         self.S_RT = S[np.ix_(R, T)] if T.size else None
         self.S_T = S[T, :] if T.size else None
-        self.base = NodeJacobian(jac.h.copy(), a0.copy(), bb0.copy(), g0.copy())
-        self._pre = {"c_g": c[N] / g0[N], "aN": a0[N], "bbN": bb0[N], "gN": g0[N],
+        self.base = NodeJacobian(jac.w_w.copy(), a0.copy(), bb0.copy(), xx0.copy())
+        self._pre = {"c_g": c[N] / xx0[N], "aN": a0[N], "bbN": bb0[N], "gN": xx0[N],
                      "aT": a0[T], "cT": c[T]}
         self._zslot: dict[tuple[int, int], int] = {}
         # Column-major, so that the first _zcount columns are one contiguous block.
@@ -234,9 +258,9 @@ class CondensedNewtonMatrix:
         y = np.empty_like(x)
         Sd = self.op.S_matvec(d) if n > 256 else self.S @ d
         y[:n] = Sd[:n] + self.rho[:n] * xb - c * xi
-        y[n:2 * n] = Sd[n:] + self.rho[n:] * xb + jac.h * d[n:]
+        y[n:2 * n] = Sd[n:] + self.rho[n:] * xb + jac.w_w * d[n:]
         y[2 * n] = self.eta * xb
-        y[2 * n + 1:] = jac.a * d[:n] + jac.bb * d[n:] + jac.g * xi
+        y[2 * n + 1:] = jac.xi_u * d[:n] + jac.xi_w * d[n:] + jac.xi_xi * xi
         return y
 
     # ---------------------------------------------------------------- solve
@@ -246,8 +270,8 @@ class CondensedNewtonMatrix:
 
     def _changes(self, jac):
         b0 = self.base
-        dh = jac.h - b0.h
-        da, dbb, dg = jac.a - b0.a, jac.bb - b0.bb, jac.g - b0.g
+        dh = jac.w_w - b0.w_w
+        da, dbb, dg = jac.xi_u - b0.xi_u, jac.xi_w - b0.xi_w, jac.xi_xi - b0.xi_xi
         qw = np.flatnonzero(dh != 0.0)
         qx = np.flatnonzero((da != 0.0) | (dbb != 0.0) | (dg != 0.0))
         return qw, qx, dh, da, dbb, dg
@@ -337,7 +361,7 @@ class CondensedStepSolver(StepSolver):
         n = line.c.size
         self.fast = fast
         self.K = None
-        self.line = ContactLine(uf=np.arange(n), wf=n + np.arange(n), c=line.c, g=line.g,
+        self.line = ContactLine(uf=np.arange(n), wf=n + np.arange(n), c=line.c, gap=line.gap,
                                 stiffness=line.stiffness, mu=line.mu, r=line.r)
         self.linear_solve = linear
         self.tolerance = tolerance
@@ -345,7 +369,7 @@ class CondensedStepSolver(StepSolver):
         self.nf = 2 * n + 1
         self.nc = n
         self._last = None
-        self._gfin = np.where(np.isfinite(line.g), np.abs(line.g), 0.0)
+        self._gfin = np.where(np.isfinite(line.gap), np.abs(line.gap), 0.0)
         self._ref = None
 
     def set_reference(self, d_start, F):
@@ -358,7 +382,7 @@ class CondensedStepSolver(StepSolver):
     def evaluate(self, X, F, u_prev, stiffness, r, want_jacobian=False):
         ln, n, lin = self.line, self.nc, self.linear_solve
         u, w, beta, xi = X[:n], X[n:2 * n], X[2 * n], X[2 * n + 1:]
-        p, dp = normal_pressure(w, ln.g, stiffness)
+        p, dp = normal_pressure(w, ln.gap, stiffness)
         du = u - u_prev
         P, status, dP_dxi, dP_du, dP_dw = friction_projection(xi, du, p, dp, ln.mu, r)
         Sd = self.fast.S_matvec(X[:2 * n])
@@ -367,26 +391,29 @@ class CondensedStepSolver(StepSolver):
         G[n:2 * n] = Sd[n:] + lin.rho[n:] * beta - F[n:2 * n] - ln.c * p
         G[2 * n] = self.fast.eta * beta
         G[2 * n + 1:] = ln.c * (xi - P)
-        self._last = (X, X.copy(), float(np.sqrt(G @ G)), stiffness, p)
+        self._last = _Evaluated(X, X.copy(), float(np.sqrt(G @ G)), stiffness, p)
         if not want_jacobian:
-            return G, status, p
-        jac = NodeJacobian(h=-ln.c * dp, a=-ln.c * dP_du, bb=-ln.c * dP_dw,
-                           g=ln.c * (1.0 - dP_dxi))
-        return G, status, p, jac
+            return Evaluation(G, status, p)
+        jac = NodeJacobian(w_w=-ln.c * dp, xi_u=-ln.c * dP_du, xi_w=-ln.c * dP_dw,
+                           xi_xi=ln.c * (1.0 - dP_dxi))
+        return Evaluation(G, status, p, jac)
 
     def scales(self, X, F, stiffness):
         ln, n = self.line, self.nc
         w, xi = X[n:2 * n], X[2 * n + 1:]
         last = self._last
-        hit = last is not None and last[0] is X and np.array_equal(last[1], X)
-        p = last[4] if hit and last[3] == stiffness else normal_pressure(w, ln.g, stiffness)[0]
+        hit = last is not None and last.matches(X)
+        if hit and last.stiffness == stiffness:
+            p = last.pressure
+        else:
+            p = normal_pressure(w, ln.gap, stiffness)[0]
         contact = np.concatenate([ln.c * p, ln.c * xi])
         Fn = self.fast.F_norm
         scale = max(Fn, np.linalg.norm(contact), 1e-300)
         pen = np.linalg.norm(self._c_stiff_mask(stiffness, p) * (np.abs(w) + self._gfin))
         # The full Newton's floor is 64 ε (‖|K||d|‖ + penalty + ‖F‖).  ‖|K||d|‖ needs the
         # interior; an O(nx log nx) upper bound decides whether it can matter.
-        res = last[2] if hit else None
+        res = last.residual_norm if hit else None
         hi = ROUNDING * EPS * (self.fast.absK_norm * self.fast.norm_bound(X) + pen + Fn)
         if res is not None and res > hi * 1.001:
             return scale, hi

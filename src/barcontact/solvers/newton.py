@@ -43,34 +43,84 @@ HARD_CAP = 1e-6
 class ContactLine:
     """Contact data of the free bottom nodes (i = 1..nx; node 0 is clamped).
 
-    uf, wf: indices of the bottom u and of w in the free-DOF vector; c: law weights;
-    g: gaps (m); stiffness: λ_nc; mu: μ; r: augmentation per node.
+    uf, wf: indices of the bottom u and of w in the free-DOF vector; c: law weights c_i
+    (m, or 1 for the nodal law); gap: initial gaps g_i (m, +inf where there is no
+    obstacle); stiffness: λ_nc (N/m³, or N/m² for the nodal law); mu: μ; r: augmentation
+    r_i per node (N/m³ per m of slip, scaled so that c_i r_i is the bottom u's diagonal
+    stiffness).
     """
 
     uf: np.ndarray
     wf: np.ndarray
     c: np.ndarray
-    g: np.ndarray
+    gap: np.ndarray
     stiffness: float
     mu: float
     r: np.ndarray
 
 
+@dataclass(frozen=True)
+class Evaluation:
+    """The residual of a step solver at one iterate (``StepSolver.evaluate``).
+
+    G: the residual G(X) (N per unit depth, every block a force); status: the branch of
+    each contact node (``contact.laws``: 0 separated, 1 stick, 2 slip, with the Newton
+    margin ``BRANCH_MARGIN``); pressure: the normal pressure p_i the friction bound uses
+    (N/m², or N/m for the nodal law; the projected multiplier for Signorini); jacobian:
+    the contact part of the Newton matrix when it was asked for, else None (a sparse C
+    for the full Newton, a ``condensed.NodeJacobian`` for the fast path) — what the
+    solver's linear back end takes as its second argument.
+    """
+
+    G: np.ndarray
+    status: np.ndarray
+    pressure: np.ndarray
+    jacobian: object = None
+
+
 @dataclass
 class NewtonReport:
-    """What one step's Newton did."""
+    """What one step's Newton did.
+
+    Attributes
+    ----------
+    converged : bool
+        True when the last iterate passed ``StepSolver.converged``: ‖G‖ ≤ tolerance ·
+        scale, or ‖G‖ at or below the rounding floor while the floor is at most
+        ``HARD_CAP`` · scale (and, for Signorini, the penetration within its bound).
+    iterations : int
+        Newton iterations (linear solves) over all globalisation stages.
+    residuals : list of float
+        ‖G‖ / scale at each iterate tested, dimensionless.
+    active_set_changes : list of int
+        Contact nodes whose status changed at each accepted Newton step.
+    krylov_iterations : int
+        Krylov iterations of the linear back end (0 for direct factorisations).
+    strategy : str
+        The globalisation stage that produced the answer (or ran last): ``"newton"``
+        (full steps), ``"damped newton"``, ``"newton, r x 0.125"`` / ``"... 0.015625"``
+        (smaller augmentation), ``"lambda continuation"``, or ``"bisection"`` (set by
+        ``stepping`` on merged reports).
+    message : str
+        Why the step failed ("" when it converged at the first stage).
+    rounding_limited : bool
+        True when the tolerance was below the rounding floor and the floor decided.
+    floor : float
+        The rounding floor (relative to the force scale) where it decided: at the
+        accepted iterate, or the largest one above ``HARD_CAP``, which makes the step fail.
+    precision_limited : bool
+        True when an iterate reached its rounding floor but that floor exceeded
+        ``HARD_CAP``: double precision cannot resolve the step, and bisection cannot help.
+    """
 
     converged: bool
     iterations: int = 0
-    residuals: list[float] = field(default_factory=list)  # relative ‖G‖/scale per iterate
+    residuals: list[float] = field(default_factory=list)
     active_set_changes: list[int] = field(default_factory=list)
     krylov_iterations: int = 0
     strategy: str = "newton"
     message: str = ""
-    #: True when the tolerance was below the rounding floor and the floor decided.
     rounding_limited: bool = False
-    #: The rounding floor (relative to the force scale) where it decided: at the accepted
-    #: iterate, or the largest one above HARD_CAP, which makes the step fail.
     floor: float = 0.0
     precision_limited: bool = False
 
@@ -94,11 +144,33 @@ class StepSolver:
         self._lin = None
 
     # ---------------------------------------------------------------- residual
-    def evaluate(self, X, F, u_prev, stiffness, r, want_jacobian=False):
+    def evaluate(self, X, F, u_prev, stiffness, r, want_jacobian=False) -> Evaluation:
+        """The step residual G(X) and, on request, the contact part of its Newton matrix.
+
+        Parameters
+        ----------
+        X : ndarray, shape (state_size,)
+            The iterate [d (m), ξ (N/m², or N/m nodal)] (Signorini: [d, ξ, p]).
+        F : ndarray, shape (n_f,)
+            The load on the free DOFs at the end of the step (N per unit depth).
+        u_prev : ndarray, shape (n_c,)
+            Bottom u at the start of the step (m); Δu = u − u_prev is the slip increment.
+        stiffness : float
+            λ_nc of this globalisation stage (the nominal one but in λ continuation).
+        r : ndarray, shape (n_c,)
+            The augmentation of this stage (nominal or damped).
+        want_jacobian : bool
+            Also build ``Evaluation.jacobian``.
+
+        Returns
+        -------
+        Evaluation
+            The same shape for every step solver (newton, signorini, condensed).
+        """
         ln = self.line
         d, xi = X[: self.nf], X[self.nf :]
         w, u = d[ln.wf], d[ln.uf]
-        p, dp = normal_pressure(w, ln.g, stiffness)
+        p, dp = normal_pressure(w, ln.gap, stiffness)
         du = u - u_prev
         P, status, dP_dxi, dP_du, dP_dw = friction_projection(xi, du, p, dp, ln.mu, r)
         G1 = self.K @ d - F
@@ -107,7 +179,7 @@ class StepSolver:
         G2 = ln.c * (xi - P)
         G = np.concatenate([G1, G2])
         if not want_jacobian:
-            return G, status, p
+            return Evaluation(G, status, p)
         nf, nc = self.nf, self.nc
         k = np.arange(nc)
         rows = np.concatenate([ln.wf, ln.uf, nf + k, nf + k, nf + k])
@@ -117,18 +189,18 @@ class StepSolver:
         # The Newton matrix is J = blockdiag(K, 0) + C; C lives on the contact rows and
         # columns only, which the linear back ends may exploit (K never changes).
         C = sp.coo_matrix((vals, (rows, cols)), shape=(nf + nc, nf + nc))
-        return G, status, p, C
+        return Evaluation(G, status, p, C)
 
     def scales(self, X, F, stiffness):
         """(scale, floor): the force magnitude that makes the residual relative, and the
         rounding-error level below which no residual can be trusted (both N per depth)."""
         ln = self.line
         d, xi = X[: self.nf], X[self.nf :]
-        p, _ = normal_pressure(d[ln.wf], ln.g, stiffness)
+        p, _ = normal_pressure(d[ln.wf], ln.gap, stiffness)
         contact = np.concatenate([ln.c * p, ln.c * xi])
         scale = max(np.linalg.norm(F), np.linalg.norm(contact), 1e-300)
         # |K||d| + the penalty's magnitude: each product carries ~eps relative error.
-        gfin = np.where(np.isfinite(ln.g), np.abs(ln.g), 0.0)
+        gfin = np.where(np.isfinite(ln.gap), np.abs(ln.gap), 0.0)
         magnitude = np.linalg.norm(self._absK @ np.abs(d))
         pen = np.linalg.norm(ln.c * stiffness * (np.abs(d[ln.wf]) + gfin) * (p > 0))
         magnitude, pen = self.bounded(magnitude, pen, stiffness, gfin)
@@ -201,73 +273,112 @@ class StepSolver:
     # ------------------------------------------------------------------ Newton
     def newton(self, X, F, u_prev, stiffness, r, max_iterations, report: NewtonReport,
                damped: bool = True):
-        """Semi-smooth Newton from X; returns (X, converged).
+        """Semi-smooth Newton from X at one globalisation stage.
 
         damped=False takes full steps: G is affine on each branch (a choice of separated /
         stick / slip-with-sign per node), so this is an active-set iteration that ends when
         a branch repeats; a branch seen before that is not the solution is a cycle, and
-        the iteration gives up.  damped=True backtracks on θ instead."""
-        G, status, _ = self.evaluate(X, F, u_prev, stiffness, r)
-        theta = 0.5 * G @ G
-        seen = {self.branch(X, status, u_prev, r)}
+        the iteration gives up.  damped=True backtracks on θ = ½‖G‖² instead.
+
+        Parameters
+        ----------
+        X : ndarray, shape (state_size,)
+            The starting iterate (m, and N/m² or N/m for ξ and p).
+        F, u_prev, stiffness, r
+            As for :meth:`evaluate`.
+        max_iterations : int
+            Newton iterations allowed at this stage.
+        report : NewtonReport
+            Updated in place (iterations, residuals, messages, floors).
+        damped : bool
+            Backtracking line search (True) or full steps (False).
+
+        Returns
+        -------
+        X : ndarray
+            The last iterate: the solution when converged.
+        converged : bool
+            True when the iterate passed :meth:`converged`; False on a cycle, a failed
+            line search or linear solve, a non-finite residual, or after max_iterations,
+            with ``report.message`` saying which.
+        """
+        args = (F, u_prev, stiffness, r)
+        ev = self.evaluate(X, *args)
+        theta = 0.5 * ev.G @ ev.G
+        seen = {self.branch(X, ev.status, u_prev, r)}
         for _ in range(max_iterations):
             scale, floor = self.scales(X, F, stiffness)
             if not (np.isfinite(theta) and np.isfinite(scale)):
                 # An overflowing load or state would make every relative test pass.
                 report.message = "non-finite residual or load (overflow in the data?)"
                 return X, False
-            rel = np.sqrt(2.0 * theta) / scale
-            report.residuals.append(float(rel))
+            report.residuals.append(float(np.sqrt(2.0 * theta) / scale))
             if self.converged(theta, scale, floor, report, X):
                 return X, True
-            G, status, _, C = self.evaluate(X, F, u_prev, stiffness, r, want_jacobian=True)
-            prev_key = self.branch(X, status, u_prev, r)
-            try:
-                dX, kry = self.linear_solve(self.K, C, -G)
-            except LinearSolverError as exc:
-                # A failed linear solve ends this stage like a stalled one: the next
-                # globalisation stage (or bisection) gets its chance.
-                report.message = str(exc)
+            ev = self.evaluate(X, *args, want_jacobian=True)
+            prev_key = self.branch(X, ev.status, u_prev, r)
+            dX = self._direction(ev, report)
+            if dX is None:
                 return X, False
-            report.krylov_iterations += kry
-            report.iterations += 1
-            # Backtracking Armijo search on θ = ½‖G‖²; the Newton direction gives the
-            # directional derivative −2θ wherever G is differentiable.
-            if not damped:
+            if damped:
+                step = self._line_search(X, dX, theta, scale, floor, args)
+                if step is None:
+                    report.message = "line search failed"
+                    return X, False
+            else:
                 Xt = X + dX
-                Gt, st, _ = self.evaluate(Xt, F, u_prev, stiffness, r)
-                report.active_set_changes.append(int(np.count_nonzero(st != status)))
-                X, theta = Xt, 0.5 * Gt @ Gt
-                key = self.branch(X, st, u_prev, r)
-                if key in seen and key != prev_key:
-                    scale, floor = self.scales(X, F, stiffness)
-                    if np.sqrt(2.0 * theta) > max(self.tolerance * scale,
-                                                  min(floor, HARD_CAP * scale)):
-                        report.message = "full-step Newton cycles between active sets"
-                        return X, False
+                step = Xt, self.evaluate(Xt, *args)
+            X, evt = step
+            theta = 0.5 * evt.G @ evt.G
+            report.active_set_changes.append(int(np.count_nonzero(evt.status != ev.status)))
+            if not damped:
+                key = self.branch(X, evt.status, u_prev, r)
+                if key in seen and key != prev_key and self._unsolved(X, F, stiffness, theta):
+                    report.message = "full-step Newton cycles between active sets"
+                    return X, False
                 seen.add(key)
-                continue
-            alpha, accepted = 1.0, False
-            while alpha >= 2.0**-30:
-                Xt = X + alpha * dX
-                Gt, st, _ = self.evaluate(Xt, F, u_prev, stiffness, r)
-                tt = 0.5 * Gt @ Gt
-                if tt <= (1.0 - 1e-4 * alpha) * theta or np.sqrt(2 * tt) <= min(
-                        floor, HARD_CAP * scale):
-                    accepted = True
-                    break
-                alpha *= 0.5
-            if not accepted:
-                report.message = "line search failed"
-                return X, False
-            report.active_set_changes.append(int(np.count_nonzero(st != status)))
-            X, theta = Xt, tt
         scale, floor = self.scales(X, F, stiffness)
         report.residuals.append(float(np.sqrt(2.0 * theta) / scale))
         if self.converged(theta, scale, floor, report, X):
             return X, True
         report.message = f"no convergence in {max_iterations} iterations"
         return X, False
+
+    def _direction(self, ev: Evaluation, report: NewtonReport):
+        """The Newton direction −J⁻¹G, or None (with the message) when the linear solve
+        fails: that ends this stage like a stalled one, and the next globalisation stage
+        (or bisection) gets its chance."""
+        try:
+            dX, kry = self.linear_solve(self.K, ev.jacobian, -ev.G)
+        except LinearSolverError as exc:
+            report.message = str(exc)
+            return None
+        report.krylov_iterations += kry
+        report.iterations += 1
+        return dX
+
+    def _line_search(self, X, dX, theta, scale, floor, args):
+        """Backtracking Armijo search on θ = ½‖G‖² along dX: (X + α dX, its Evaluation)
+        for the first α = 1, ½, ... that decreases θ enough (the Newton direction gives
+        the directional derivative −2θ wherever G is differentiable) or reaches the
+        rounding floor; None below α = 2⁻³⁰."""
+        alpha = 1.0
+        while alpha >= 2.0**-30:
+            Xt = X + alpha * dX
+            evt = self.evaluate(Xt, *args)
+            tt = 0.5 * evt.G @ evt.G
+            if tt <= (1.0 - 1e-4 * alpha) * theta or np.sqrt(2 * tt) <= min(
+                    floor, HARD_CAP * scale):
+                return Xt, evt
+            alpha *= 0.5
+        return None
+
+    def _unsolved(self, X, F, stiffness, theta) -> bool:
+        """True when X, whose branch repeats an earlier one, is not a solution either:
+        the full-step iteration then cycles."""
+        scale, floor = self.scales(X, F, stiffness)
+        return bool(np.sqrt(2.0 * theta) > max(self.tolerance * scale,
+                                               min(floor, HARD_CAP * scale)))
 
     def solve(self, X0, F, u_prev) -> tuple[np.ndarray, NewtonReport]:
         """Solve one step from the initial guess X0 with every globalisation stage."""

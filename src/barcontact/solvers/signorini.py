@@ -23,7 +23,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from ..contact.laws import BRANCH_MARGIN, SLIP, STICK, classify, signorini_projection
-from .newton import EPS, ROUNDING, ContactLine, StepSolver
+from .newton import EPS, ROUNDING, ContactLine, Evaluation, StepSolver
 
 
 @dataclass
@@ -37,35 +37,36 @@ class SignoriniLine(ContactLine):
 class SignoriniStepSolver(StepSolver):
     """StepSolver on X = (d, ξ, p) for the rigid foundation."""
 
-    #: ρ is damped with r by the globalisation's smaller-augmentation stage.
-    _rho_scale = 1.0
-
     @property
     def state_size(self) -> int:
+        """Length of X = (d, ξ, p): n_f + 2 n_c."""
         return self.nf + 2 * self.nc
-
-    def newton(self, X, F, u_prev, stiffness, r, *args, **kwargs):
-        # The stage that shrinks r (newton.StepSolver.solve) shrinks ρ by the same factor.
-        self._rho_scale = float(r[0] / self.line.r[0]) if r.size else 1.0
-        try:
-            return super().newton(X, F, u_prev, stiffness, r, *args, **kwargs)
-        finally:
-            self._rho_scale = 1.0
 
     def _parts(self, X):
         nf, nc = self.nf, self.nc
         return X[:nf], X[nf:nf + nc], X[nf + nc:]
 
-    def _normal(self, d, p):
-        ln = self.line
-        pen = -d[ln.wf] - ln.g
-        return pen, signorini_projection(p, pen, ln.rho * self._rho_scale)
+    def _rho(self, r) -> np.ndarray:
+        """ρ of the stage whose friction augmentation is r: the globalisation's
+        smaller-augmentation stage (newton.StepSolver.solve) damps ρ by r's factor."""
+        scale = float(r[0] / self.line.r[0]) if r.size else 1.0
+        return self.line.rho * scale
 
-    def evaluate(self, X, F, u_prev, stiffness, r, want_jacobian=False):
+    def _normal(self, d, p, rho):
+        ln = self.line
+        pen = -d[ln.wf] - ln.gap
+        return pen, signorini_projection(p, pen, rho)
+
+    def evaluate(self, X, F, u_prev, stiffness, r, want_jacobian=False) -> Evaluation:
+        """G = (G1, G2, G3) of the module docstring; see ``StepSolver.evaluate``.
+
+        ``Evaluation.pressure`` is the projected multiplier P_i = max(0, p_i + ρ_i pen_i)
+        (N/m²), and ``jacobian`` is the sparse contact part C over the ξ and p rows.
+        """
         ln = self.line
         d, xi, p = self._parts(X)
         u = d[ln.uf]
-        pen, (Pn, active, dPn_dp, dPn_dw) = self._normal(d, p)
+        pen, (Pn, active, dPn_dp, dPn_dw) = self._normal(d, p, self._rho(r))
         du = u - u_prev
         z = xi - r * du
         status = classify(Pn, xi, du, ln.mu, r, BRANCH_MARGIN)
@@ -77,7 +78,13 @@ class SignoriniStepSolver(StepSolver):
         G1[ln.uf] -= ln.c * xi
         G = np.concatenate([G1, ln.c * (xi - Pf), ln.c * (p - Pn)])
         if not want_jacobian:
-            return G, status, Pn
+            return Evaluation(G, status, Pn)
+        jac = self._jacobian(stick, slip, s, r, dPn_dp, dPn_dw)
+        return Evaluation(G, status, Pn, jac)
+
+    def _jacobian(self, stick, slip, s, r, dPn_dp, dPn_dw) -> sp.coo_matrix:
+        """The contact part C of the Newton matrix (sparse, (n_f + 2 n_c)²)."""
+        ln = self.line
         nf, nc, c = self.nf, self.nc, ln.c
         k = np.arange(nc)
         rx, rp = nf + k, nf + nc + k  # rows (and columns) of ξ and p
@@ -90,14 +97,14 @@ class SignoriniStepSolver(StepSolver):
         vals = np.concatenate([-c, -c, -c * dPf_du, -c * dPf_dw, c * (1.0 - dPf_dxi),
                                -c * dPf_dp, c * (1.0 - dPn_dp), -c * dPn_dw])
         n = nf + 2 * nc
-        return G, status, Pn, sp.coo_matrix((vals, (rows, cols)), shape=(n, n))
+        return sp.coo_matrix((vals, (rows, cols)), shape=(n, n))
 
     def scales(self, X, F, stiffness):
         ln = self.line
         d, xi, p = self._parts(X)
         contact = np.concatenate([ln.c * p, ln.c * xi])
         scale = max(np.linalg.norm(F), np.linalg.norm(contact), 1e-300)
-        gfin = np.where(np.isfinite(ln.g), np.abs(ln.g), 0.0)
+        gfin = np.where(np.isfinite(ln.gap), np.abs(ln.gap), 0.0)
         magnitude = np.linalg.norm(self._absK @ np.abs(d))
         pen = np.linalg.norm(ln.c * ln.rho * (np.abs(d[ln.wf]) + gfin))
         if self._ref is not None:  # capped as in StepSolver.bounded, with ρ for λ_nc
@@ -109,18 +116,31 @@ class SignoriniStepSolver(StepSolver):
         if not super().converged(theta, scale, floor, report, X):
             return False
         d, _, _ = self._parts(X)
-        pen = -d[self.line.wf] - self.line.g
+        pen = -d[self.line.wf] - self.line.gap
         return float(np.max(pen, initial=-np.inf)) <= self.line.penetration_tolerance
 
     def branch(self, X, status, u_prev, r) -> bytes:
         d, xi, p = self._parts(X)
         z = xi - r * (d[self.line.uf] - u_prev)
-        _, (_, active, _, _) = self._normal(d, p)
+        _, (_, active, _, _) = self._normal(d, p, self._rho(r))
         key = status.astype(np.int8) * np.where(z > 0, 1, -1).astype(np.int8)
         return key.tobytes() + active.tobytes()
 
 
 def penetration_tolerance(half_thickness: float, g: np.ndarray) -> float:
-    """max(1e-12 h, 64 ε max|g|) (m): the bound the issue asks for, or rounding of w."""
+    """The penetration bound of a converged Signorini step (docs/solver.md).
+
+    Parameters
+    ----------
+    half_thickness : float
+        h (m).
+    g : ndarray
+        The gaps of the bottom nodes (m, +inf where there is no obstacle).
+
+    Returns
+    -------
+    float
+        max(1e-12 h, 64 ε max|g|) (m): a tiny fraction of the bar, or the rounding of w.
+    """
     gfin = np.abs(g[np.isfinite(g)])
     return max(1e-12 * half_thickness, 64.0 * EPS * float(np.max(gfin, initial=0.0)))
