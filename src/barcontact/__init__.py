@@ -10,8 +10,8 @@ True
 from __future__ import annotations
 
 from .config import ConfigError, load_config, parse_config
-from .problem import (Contact, Friction, Geometry, Load, Material, Mesh, Obstacle, Problem,
-                      SolverOptions, TimeGrid)
+from .problem import (Contact, Friction, Geometry, Load, Material, Mesh, MeshSize, Obstacle,
+                      Problem, SolverOptions, TimeGrid)
 from .results import Result
 from .io.hdf5 import read_result, write_result
 from .many import solve_each, solve_many
@@ -31,8 +31,8 @@ def solve(problem: Problem, on_step=None) -> Result:
 
 
 __all__ = [
-    "Contact", "ConfigError", "Friction", "Geometry", "Load", "Material", "Mesh", "Obstacle",
-    "Problem", "Result", "SolverOptions", "TimeGrid", "load_config", "parse_config", "read_result",
-    "solve", "solve_each", "solve_many", "write_result",
+    "Contact", "ConfigError", "Friction", "Geometry", "Load", "Material", "Mesh", "MeshSize",
+    "Obstacle", "Problem", "Result", "SolverOptions", "TimeGrid", "load_config", "parse_config",
+    "read_result", "solve", "solve_each", "solve_many", "write_result",
     "__version__",
 ]

@@ -26,7 +26,7 @@ def solve_many(problem: Problem, overrides: Iterable[Mapping[str, object]],
     so that a caller can keep its output if a later run is interrupted.
 
     >>> import barcontact as bc
-    >>> p = bc.Problem(mesh=bc.Mesh(16, 2))
+    >>> p = bc.Problem(mesh=bc.MeshSize(16, 2))
     >>> rs = bc.solve_many(p, [{"friction.coefficient": mu} for mu in (0.0, 0.4)])
     >>> [r.converged for r in rs]
     [True, True]

@@ -24,7 +24,8 @@ CONTACT_LAWS = ("distributed", "nodal", "signorini")
 OBSTACLE_KINDS = ("planar", "circular", "table")
 #: The mechanical models: the paper's bar, or full plane strain (docs/model-validity.md).
 MODEL_KINDS = ("bar", "plane-strain")
-#: The linear solver back ends.
+#: The values of ``solver.linear``; what each selects is the table
+#: ``solvers.linalg.LINEAR_OPTIONS``.
 LINEAR_SOLVERS = ("direct", "cgs-ilu", "plain")
 
 
@@ -72,11 +73,21 @@ class Material:
 
 
 @dataclass(frozen=True)
-class Mesh:
-    """Uniform grid of nx × ny rectangles, a = L/nx wide and b = 2h/ny high."""
+class MeshSize:
+    """The subdivision counts of the uniform grid (TOML section ``[mesh]``): nx × ny
+    rectangles, a = L/nx wide and b = 2h/ny high.  The grid itself, with its DOF maps,
+    is ``fem.grid.Grid``.
+
+    nx: elements along the bar; ny: elements across its thickness.
+    """
 
     nx: int = 128
     ny: int = 24
+
+
+#: The former name of :class:`MeshSize`, kept for existing code: ``Mesh(16, 2)`` is
+#: ``MeshSize(16, 2)``.
+Mesh = MeshSize
 
 
 @dataclass(frozen=True)
@@ -197,7 +208,7 @@ class Problem:
 
     geometry: Geometry = field(default_factory=Geometry)
     material: Material = field(default_factory=Material)
-    mesh: Mesh = field(default_factory=Mesh)
+    mesh: MeshSize = field(default_factory=MeshSize)
     load: Load = field(default_factory=Load)
     obstacle: Obstacle = field(default_factory=Obstacle)
     contact: Contact = field(default_factory=Contact)

@@ -16,7 +16,7 @@ from functools import cached_property
 
 import numpy as np
 
-from ..problem import Geometry, Mesh
+from ..problem import Geometry, MeshSize
 
 
 @dataclass(frozen=True)
@@ -24,7 +24,7 @@ class Grid:
     """The discretisation of Ω = (0, L) × (−h, h) into nx × ny rectangles."""
 
     geometry: Geometry
-    mesh: Mesh
+    mesh: MeshSize
 
     @property
     def nx(self) -> int:
