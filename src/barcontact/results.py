@@ -134,9 +134,32 @@ class Result:
 
     @classmethod
     def empty(cls, problem: Problem, grid: Grid, g: np.ndarray) -> "Result":
+        """A Result with no steps yet.
+
+        Parameters
+        ----------
+        problem : Problem
+        grid : fem.grid.Grid
+            Gives the node abscissae x and row ordinates y (m).
+        g : ndarray, shape (nx+1,)
+            The initial gap at the bottom nodes (m, +inf where there is no obstacle).
+
+        Returns
+        -------
+        Result
+        """
         return cls(problem=problem, x=grid.x.copy(), y=grid.y.copy(), gap=g.copy())
 
     def append(self, rec: StepRecord, bisections: list[dict]) -> None:
+        """Add one converged step, and fill in ``rec.bisections``.
+
+        Parameters
+        ----------
+        rec : StepRecord
+            The converged state; ``rec.newton`` is its ``NewtonReport``.
+        bisections : list of dict
+            The bisections of this step, {t_from, t_to, depth} (s, s, count).
+        """
         self.steps.append(rec.step)
         self.times.append(rec.time)
         for k in _STACKED:
@@ -153,18 +176,74 @@ class Result:
         rec.bisections = [dict(b) for b in bisections]
 
     def fail(self, step: int, report, bisections: list[dict]) -> None:
+        """Mark the run failed at ``step``: ``converged`` becomes False.
+
+        Parameters
+        ----------
+        step : int
+            The nominal step that failed, 1..N.
+        report : NewtonReport
+            Its report; the message and the last five residuals are kept.
+        bisections : list of dict
+            The bisections tried on it.
+        """
         self.converged = False
         self.failed_step = step
         self.message = f"step {step}: {report.message}"
         self.last_residuals = list(report.residuals[-5:])
         self.bisections.extend({"step": step, **b} for b in bisections)
 
-    def __getattr__(self, name):
-        # Stacked arrays as attributes: result.w has shape (n_steps, nx+1), etc.
-        if name in _STACKED:
-            recs = self.__dict__["records"][name]
-            return np.stack(recs) if recs else np.empty((0,))
-        raise AttributeError(name)
+    # ------------------------------------------------------- stacked arrays
+    def _stacked(self, name: str) -> np.ndarray:
+        # A fresh array on every access, as the records may still grow.
+        recs = self.records[name]
+        return np.stack(recs) if recs else np.empty((0,))
+
+    @property
+    def u(self) -> np.ndarray:
+        """Horizontal displacement u (m) at every grid node, shape (n_steps, ny+1, nx+1);
+        shape (0,) before the first step."""
+        return self._stacked("u")
+
+    @property
+    def w(self) -> np.ndarray:
+        """Vertical displacement w of the contact line (m), shape (n_steps, nx+1); for
+        plane strain v(x, −h)."""
+        return self._stacked("w")
+
+    @property
+    def penetration(self) -> np.ndarray:
+        """Signed penetration −w − g (m) at the bottom nodes, shape (n_steps, nx+1);
+        positive inside the foundation."""
+        return self._stacked("penetration")
+
+    @property
+    def pressure(self) -> np.ndarray:
+        """Normal pressure p_i (N/m² for the distributed and Signorini laws, N/m per unit
+        depth for the nodal law), shape (n_steps, nx+1)."""
+        return self._stacked("pressure")
+
+    @property
+    def traction(self) -> np.ndarray:
+        """Tangential traction ξ_i (the units of ``pressure``), shape (n_steps, nx+1)."""
+        return self._stacked("traction")
+
+    @property
+    def status(self) -> np.ndarray:
+        """Contact status per bottom node, int8: 0 separated, 1 stick, 2 slip; shape
+        (n_steps, nx+1)."""
+        return self._stacked("status")
+
+    @property
+    def stress(self) -> np.ndarray:
+        """σ_xx, σ_yy, σ_xy at element centres (N/m²), shape (n_steps, ny, nx, 3)."""
+        return self._stacked("stress")
+
+    @property
+    def v(self) -> np.ndarray:
+        """Vertical displacement field v (m), shape (n_steps, ny+1, nx+1), plane-strain
+        model only; shape (0,) for the bar, whose w does not depend on y."""
+        return self._stacked("v")
 
     # ------------------------------------------------------------- summaries
     def summary(self) -> dict:
