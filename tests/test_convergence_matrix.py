@@ -1,4 +1,4 @@
-"""A reduced, representative part of the solver-robustness matrix (issue 2, item 4).
+"""A reduced, representative part of the solver-robustness matrix (docs/convergence-matrix.md).
 
 The whole matrix (256 cases) runs in scripts/convergence_matrix.py and its table is in
 docs/convergence-matrix.md.  Here: every λ_nc and both laws on the coarse mesh for the
@@ -23,7 +23,7 @@ COARSE = list(itertools.product(
     ("planar", "circular"), ("distributed", "nodal"), (0.0, 1.0),
     (1e-2, 1.0, 10.0, 100.0, 1e3, 1e4, 1e6, 1e8)))
 HARD = [  # (obstacle, law, mu, lambda) on the paper mesh
-    ("planar", "nodal", 0.4, 1e4),      # MODEL-NOTES: plain Newton fails here
+    ("planar", "nodal", 0.4, 1e4),      # docs/convergence-matrix.md: plain Newton fails here
     ("circular", "nodal", 0.4, 1e8),
     ("planar", "distributed", 0.2, 1e6),
 ]

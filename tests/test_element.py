@@ -1,9 +1,9 @@
-"""The special rectangular element and the global assembly (issue 2, item 9: K^e against
+"""The special rectangular element and the global assembly (docs/verification.md: K^e against
 numerical quadrature).
 
 Every reference value here is computed in this file from first principles: shape
 functions written in physical coordinates on [0, a] x [0, b], a Gauss rule from numpy,
-the strain definitions of MODEL-NOTES.md (eps_xx = u_x, 2 eps_xy = u_y + w_x), and a plain
+the strain definitions of docs/model.md (eps_xx = u_x, 2 eps_xy = u_y + w_x), and a plain
 Python element loop for the global matrix.  Nothing is taken from barcontact except the
 function under test.
 """

@@ -1,4 +1,4 @@
-"""Frictionless contact = minimiser of the convex discrete energy (issue 2, item 9).
+"""Frictionless contact = minimiser of the convex discrete energy (docs/verification.md).
 
 With mu = 0 the step problem is the optimality condition of
 
@@ -6,7 +6,7 @@ With mu = 0 the step problem is the optimality condition of
 
 (c_i = trapezoidal weights a/2, a, ..., a/2 for the distributed law, 1 for the nodal
 law).  The energy, its gradient and generalised Hessian, the load vector F and the gaps
-g_i are written in this file from MODEL-NOTES.md; only K comes from barcontact, and K is
+g_i are written in this file from docs/model.md; only K comes from barcontact, and K is
 verified independently in test_element.py.  The minimiser is computed with
 scipy.optimize and compared with barcontact.solve.  Frictionless contact has no memory,
 so the answer does not depend on the load path (one step or the 11-step ramp).

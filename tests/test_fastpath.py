@@ -1,4 +1,4 @@
-"""The fast path (issue 4, docs/solver.md "Fast path"): the matrix-free operators agree
+"""The fast path (docs/solver.md "Fast path"): the matrix-free operators agree
 with the assembled K, the condensed Newton matrix solves what it claims, and whole runs
 agree with the plain full Newton to 1e-9 relative.  No timing assertions here: the
 measurements live in benchmarks/bench.py.

@@ -1,4 +1,4 @@
-"""Coulomb / KKT conditions at every contact node and every step (issue 2, item 9).
+"""Coulomb / KKT conditions at every contact node and every step (docs/verification.md).
 
 Everything is recomputed here from the arrays of the Result (pressure, traction, status,
 the bottom fibre u[:, 0, :], w) and from the data of the problem:
@@ -51,7 +51,7 @@ EPS = np.finfo(float).eps
 
 
 def my_factor(prob, t):
-    """The load history factor of MODEL-NOTES.md at time t."""
+    """The load history factor of docs/model.md at time t."""
     hist = prob.load.history
     if hist == "ramp":
         return t / prob.time.final

@@ -1,4 +1,4 @@
-"""Limits of the model (issue 2, item 9): penetration ~ 1/lambda_nc at large lambda_nc,
+"""Limits of the model (docs/verification.md): penetration ~ 1/lambda_nc at large lambda_nc,
 and mu -> 0 recovers the frictionless solution continuously.
 
 The lambda -> infinity reference is the discrete Signorini problem (rigid foundation,

@@ -1,4 +1,4 @@
-"""Linear solver back ends (issue 2, item 9): `cgs-ilu` (the paper's CGS + ILU) and
+"""Linear solver back ends (docs/verification.md): `cgs-ilu` (the paper's CGS + ILU) and
 `direct` agree, on the Newton matrices of real problems and on whole solves."""
 
 from __future__ import annotations
@@ -87,3 +87,50 @@ def test_cgs_ilu_on_the_paper_mesh():
         a, b = getattr(r1, name), getattr(r2, name)
         assert np.abs(a - b).max() <= 1e-8 * np.abs(a).max(), name
     np.testing.assert_array_equal(r1.status, r2.status)
+
+
+def test_one_table_maps_every_solver_linear_value():
+    from barcontact.problem import LINEAR_SOLVERS
+    from barcontact.solvers.linalg import BACK_ENDS, LINEAR_OPTIONS, SOLVERS, back_end_for
+
+    assert tuple(LINEAR_OPTIONS) == LINEAR_SOLVERS
+    assert set(BACK_ENDS) == {"sparse-lu", "cgs-ilu"}
+    # Only "direct" takes the fast path; where it does not apply it means sparse LU.
+    assert [k for k, v in LINEAR_OPTIONS.items() if v.fast_path] == ["direct"]
+    assert back_end_for("direct") is back_end_for("plain") is BACK_ENDS["sparse-lu"]
+    assert back_end_for("cgs-ilu") is BACK_ENDS["cgs-ilu"]
+    # The former table and names keep working.
+    assert all(SOLVERS[k] is back_end_for(k) for k in LINEAR_SOLVERS)
+    assert make_solver("plain") is make_solver("sparse-lu")
+
+
+def test_back_ends_check_the_system_shapes():
+    K, C, _, b = newton_like_system(nx=8, ny=2)
+    with pytest.raises(ValueError, match="blockdiag"):
+        make_solver("sparse-lu")(K, C, b[:-1])
+
+
+def test_every_step_solver_returns_an_evaluation():
+    from barcontact.solvers.newton import Evaluation
+    from barcontact.stepping import Discretization, make_step_solver
+
+    small = Problem(mesh=Mesh(8, 2))
+    for prob in (small, small.replace(contact=Contact(law="signorini")),
+                 small.with_values(**{"solver.linear": "plain"})):
+        disc = Discretization(prob)
+        solver = make_step_solver(disc)
+        solver = getattr(solver, "step_solver", solver)  # the fast path's condensed Newton
+        X = np.zeros(solver.nf + (2 if disc.signorini else 1) * solver.nc)
+        u_prev = np.zeros(solver.nc)
+        F = np.zeros(solver.nf)
+        for jac in (False, True):
+            ev = solver.evaluate(X, F, u_prev, solver.line.stiffness, solver.line.r, jac)
+            assert isinstance(ev, Evaluation) and ev.G.shape == X.shape
+            assert ev.status.shape == ev.pressure.shape == (solver.nc,)
+            assert (ev.jacobian is not None) == jac
+
+
+def test_mesh_is_the_documented_alias_of_mesh_size():
+    assert bc.Mesh is bc.MeshSize
+    assert bc.Mesh(16, 2) == bc.MeshSize(16, 2)
+    assert isinstance(Problem().mesh, bc.MeshSize)

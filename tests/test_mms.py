@@ -1,5 +1,5 @@
 """Manufactured solution without contact: observed L2 order ~ 2 and H1 order ~ 1
-(issue 2, item 9).
+(docs/verification.md).
 
 The exact field (L = 1, h = 0.25, so that the bar element's shear locking does not spoil
 the asymptotic range at modest meshes):

@@ -1,6 +1,6 @@
-"""Patch tests of the bar element (issue 2, item 9).
+"""Patch tests of the bar element (docs/verification.md).
 
-The model's strains are eps_xx = u_x and gamma = 2 eps_xy = u_y + w_x (MODEL-NOTES.md).
+The model's strains are eps_xx = u_x and gamma = 2 eps_xy = u_y + w_x (docs/model.md).
 Its constant-strain states are the linear fields
 
     u = c + e0 x + alpha y,    w = d + beta x,    eps_xx = e0,  gamma = alpha + beta,

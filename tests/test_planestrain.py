@@ -1,4 +1,4 @@
-"""Verification of the full plane-strain model (issue 6, item 3; docs/plane-strain.md).
+"""Verification of the full plane-strain model (docs/plane-strain.md).
 
 Everything the package computes is checked against something written here:
 

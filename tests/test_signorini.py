@@ -1,5 +1,5 @@
-"""The rigid-foundation (Signorini) law, ``[contact] law = "signorini"`` (issue 6, item 1;
-docs/signorini.md).
+"""The rigid-foundation (Signorini) law, ``[contact] law = "signorini"``
+(docs/signorini.md).
 
 Checked here against quantities written in this file:
 

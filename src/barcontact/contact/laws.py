@@ -1,4 +1,4 @@
-"""Normal compliance and the Coulomb projection at the bottom nodes (MODEL-NOTES.md).
+"""Normal compliance and the Coulomb projection at the bottom nodes (docs/model.md).
 
 All functions act on arrays over the contact nodes.  The two normal-compliance laws
 differ only in the weight c_i that turns the nodal pressure-like quantity p_i into a
@@ -21,8 +21,25 @@ STATUS_NAMES = ("separated", "stick", "slip")
 
 
 def law_weights(grid: Grid, law: str) -> np.ndarray:
-    """c_i for each bottom node 0..nx: ω_i (m) for ``distributed`` and ``signorini`` (p is
-    a pressure), 1 for ``nodal``."""
+    """The law weights c_i that turn p_i into the nodal force c_i p_i.
+
+    Parameters
+    ----------
+    grid : Grid
+    law : str
+        ``contact.law``: ``"distributed"``, ``"nodal"`` or ``"signorini"``.
+
+    Returns
+    -------
+    ndarray, shape (nx+1,)
+        ω_i (m, the trapezoidal weights) for ``distributed`` and ``signorini`` (p is a
+        pressure), 1 for ``nodal`` (p is a force per unit depth).
+
+    Raises
+    ------
+    ValueError
+        For an unknown law.
+    """
     if law in ("distributed", "signorini"):
         return grid.line_weights.copy()
     if law == "nodal":
@@ -31,12 +48,40 @@ def law_weights(grid: Grid, law: str) -> np.ndarray:
 
 
 def penetration(w: np.ndarray, g: np.ndarray) -> np.ndarray:
-    """Signed penetration −w − g (m); positive when the bar is inside the foundation."""
+    """Signed penetration −w − g.
+
+    Parameters
+    ----------
+    w : ndarray
+        Vertical displacement of the bottom nodes (m).
+    g : ndarray
+        Their initial gap (m, +inf where there is no obstacle).
+
+    Returns
+    -------
+    ndarray
+        −w − g (m); positive when the bar is inside the foundation.
+    """
     return -w - g
 
 
 def normal_pressure(w: np.ndarray, g: np.ndarray, stiffness: float):
-    """p = λ_nc (−w − g)₊ and its derivative dp/dw = −λ_nc H(−w − g)."""
+    """The normal-compliance pressure and its derivative.
+
+    Parameters
+    ----------
+    w, g : ndarray
+        As for :func:`penetration` (m).
+    stiffness : float
+        λ_nc (N/m³ for the distributed law, N/m² for the nodal law).
+
+    Returns
+    -------
+    p : ndarray
+        λ_nc (−w − g)₊ (N/m², or N/m per unit depth for the nodal law).
+    dp_dw : ndarray
+        −λ_nc where the node penetrates, else 0.
+    """
     pen = penetration(w, g)
     active = pen > 0.0
     p = np.where(active, stiffness * pen, 0.0)
@@ -51,11 +96,29 @@ BRANCH_MARGIN = 1e-12
 
 
 def classify(p, xi, slip_increment, mu, r, margin: float = 0.0) -> np.ndarray:
-    """Status of each node: separated if p = 0, stick if |ξ − r Δu| < μ p (1 − margin),
-    else slip.
+    """The contact status of each node: the one status rule of the package.
 
-    The one status rule of the package (MODEL-NOTES.md, with margin 0); Newton uses it
-    with ``BRANCH_MARGIN`` for its branch.
+    Parameters
+    ----------
+    p : ndarray
+        Normal pressure (N/m², or N/m nodal).
+    xi : ndarray
+        Tangential traction ξ (the units of p).
+    slip_increment : ndarray
+        Δu of the bottom fibre over the step (m).
+    mu : float
+        Friction coefficient μ.
+    r : ndarray or float
+        Augmentation (units of p per m of slip).
+    margin : float
+        Relative margin of the stick test: 0 for the reported status (docs/model.md),
+        ``BRANCH_MARGIN`` for Newton's branch.
+
+    Returns
+    -------
+    ndarray of int
+        ``SEPARATED`` (0) where p = 0, ``STICK`` (1) where |ξ − r Δu| < μ p (1 − margin),
+        else ``SLIP`` (2).
     """
     z = xi - r * slip_increment
     status = np.where(np.abs(z) < mu * p * (1.0 - margin), STICK, SLIP)
@@ -63,10 +126,24 @@ def classify(p, xi, slip_increment, mu, r, margin: float = 0.0) -> np.ndarray:
 
 
 def friction_projection(xi, slip_increment, p, dp_dw, mu, r):
-    """P = Proj_[−μp, μp](ξ − r Δu) and its generalised derivatives.
+    """The Coulomb projection P = Proj_[−μp, μp](ξ − r Δu) and its generalised derivatives.
 
-    Returns (P, status, dP_dxi, dP_du, dP_dw): on stick P = z so dP/dξ = 1, dP/dΔu = −r;
-    on slip P = μ p sign(z) so dP/dw = μ sign(z) dp/dw; separated gives P = 0.
+    Parameters
+    ----------
+    xi, slip_increment, mu, r
+        As for :func:`classify`.
+    p, dp_dw : ndarray
+        The normal pressure and its derivative (:func:`normal_pressure`).
+
+    Returns
+    -------
+    P : ndarray
+        The projection (units of p): z = ξ − r Δu on stick, μ p sign(z) on slip, 0 where
+        separated.
+    status : ndarray of int
+        :func:`classify` with ``BRANCH_MARGIN``.
+    dP_dxi, dP_du, dP_dw : ndarray
+        1, −r, 0 on stick; 0, 0, μ sign(z) dp/dw on slip; 0 where separated.
     """
     z = xi - r * slip_increment
     status = classify(p, xi, slip_increment, mu, r, BRANCH_MARGIN)
@@ -83,9 +160,23 @@ def friction_projection(xi, slip_increment, p, dp_dw, mu, r):
 def signorini_projection(p, pen, rho):
     """Alart–Curnier form of the rigid (Signorini) contact law: p = max(0, p + ρ(−w − g)).
 
-    p: contact pressure unknowns; pen: −w − g (m); rho: augmentation (pressure per metre).
-    Returns (P, active, dP_dp, dP_dw): on the active set P = p + ρ pen, so dP/dp = 1 and
-    dP/dw = −ρ; elsewhere P = 0.  Where there is no obstacle (pen = −inf) P = 0.
+    Parameters
+    ----------
+    p : ndarray
+        The contact pressure unknowns (N/m²).
+    pen : ndarray
+        The penetration −w − g (m); −inf where there is no obstacle.
+    rho : ndarray
+        The augmentation ρ (N/m² per m).
+
+    Returns
+    -------
+    P : ndarray
+        p + ρ pen on the active set, else 0 (N/m²); 0 where there is no obstacle.
+    active : ndarray of bool
+        p + ρ pen > 0.
+    dP_dp, dP_dw : ndarray
+        1 and −ρ on the active set, else 0.
     """
     z = p + rho * pen
     active = z > 0.0

@@ -1,4 +1,4 @@
-"""The foundation y = Ψ(x) and the vertical gap g = −h − Ψ (MODEL-NOTES.md)."""
+"""The foundation y = Ψ(x) and the vertical gap g = −h − Ψ (docs/model.md)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,24 @@ from ..problem import Obstacle
 
 
 def surface(obstacle: Obstacle, x: np.ndarray) -> np.ndarray:
-    """Ψ(x) (m).  NaN where there is no obstacle (a circle's arc does not reach x)."""
+    """The foundation's surface height.
+
+    Parameters
+    ----------
+    obstacle : Obstacle
+    x : array_like
+        Abscissae (m).
+
+    Returns
+    -------
+    ndarray
+        Ψ(x) (m); NaN where there is no obstacle (a circle's arc does not reach x).
+
+    Raises
+    ------
+    ValueError
+        For an unknown ``obstacle.kind``.
+    """
     x = np.asarray(x, dtype=float)
     if obstacle.kind == "planar":
         return np.full_like(x, obstacle.level)
@@ -23,7 +40,20 @@ def surface(obstacle: Obstacle, x: np.ndarray) -> np.ndarray:
 
 
 def gap(obstacle: Obstacle, x: np.ndarray, half_thickness: float) -> np.ndarray:
-    """Initial vertical gap g(x) = −h − Ψ(x) (m) between the bottom fibre and the
-    foundation; +inf where there is no obstacle, so that (−w − g)₊ = 0 there."""
+    """The initial vertical gap between the bottom fibre and the foundation.
+
+    Parameters
+    ----------
+    obstacle : Obstacle
+    x : array_like
+        Abscissae (m).
+    half_thickness : float
+        h (m).
+
+    Returns
+    -------
+    ndarray
+        g(x) = −h − Ψ(x) (m); +inf where there is no obstacle, so that (−w − g)₊ = 0.
+    """
     psi = surface(obstacle, x)
     return np.where(np.isnan(psi), np.inf, -half_thickness - psi)

@@ -28,7 +28,19 @@ from .laws import SEPARATED, SLIP, STICK
 
 
 def coulomb_residuals(result) -> dict[str, np.ndarray]:
-    """Per-step worst residuals (arrays of length n_steps) and their overall maxima."""
+    """The Coulomb / KKT residuals of a solved history (module docstring).
+
+    Parameters
+    ----------
+    result : Result
+
+    Returns
+    -------
+    dict
+        ``"bound"``, ``"slip_bound"``, ``"slip_direction"``, ``"stick"``,
+        ``"separated"``: arrays of length n_steps, the worst dimensionless residual of
+        each kind per step; ``"worst"``: the largest of them all (float).
+    """
     mu = result.problem.friction.coefficient
     u_bottom = result.u[:, 0, :] if len(result.steps) else np.empty((0, result.x.size))
     prev = np.vstack([np.zeros((1, result.x.size)), u_bottom[:-1]])

@@ -1,6 +1,6 @@
 """Full plane-strain model beside the bar model: u(x, y) and v(x, y) on the same grid.
 
-The reference the bar model approximates (issue 6).  Elements are bilinear Q1
+The reference the bar model approximates (docs/plane-strain.md).  Elements are bilinear Q1
 rectangles enriched with Wilson–Taylor incompatible modes (QM6): each displacement
 component gets the bubble modes (1 − ξ²) and (1 − η²), condensed out element by element.
 Plain Q1 locks in bending when the bar is thin (its parasitic shear grows like (a/b)²);

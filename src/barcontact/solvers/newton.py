@@ -192,8 +192,25 @@ class StepSolver:
         return Evaluation(G, status, p, C)
 
     def scales(self, X, F, stiffness):
-        """(scale, floor): the force magnitude that makes the residual relative, and the
-        rounding-error level below which no residual can be trusted (both N per depth)."""
+        """The force scale of the residual and its rounding floor at X.
+
+        Parameters
+        ----------
+        X : ndarray
+            The iterate.
+        F : ndarray
+            The step's load on the free DOFs (N per unit depth).
+        stiffness : float
+            λ_nc of the stage.
+
+        Returns
+        -------
+        scale : float
+            max(‖F‖, ‖contact forces‖) (N per unit depth): makes ‖G‖ relative.
+        floor : float
+            The rounding-error level of ‖G‖ (N per unit depth), below which no residual
+            can be trusted.
+        """
         ln = self.line
         d, xi = X[: self.nf], X[self.nf :]
         p, _ = normal_pressure(d[ln.wf], ln.gap, stiffness)
@@ -250,7 +267,26 @@ class StepSolver:
         return d
 
     def converged(self, theta, scale, floor, report, X=None) -> bool:
-        """The step's stopping test on θ = ½‖G‖² (X: the iterate, for subclasses)."""
+        """The step's stopping test on θ = ½‖G‖².
+
+        Parameters
+        ----------
+        theta : float
+            ½‖G‖² ((N per unit depth)²).
+        scale, floor : float
+            From :meth:`scales`.
+        report : NewtonReport
+            Gets ``rounding_limited`` / ``precision_limited`` and ``floor`` set.
+        X : ndarray, optional
+            The iterate, for subclasses (Signorini tests its penetration).
+
+        Returns
+        -------
+        bool
+            True when ‖G‖ ≤ tolerance · scale, or when ‖G‖ ≤ floor with ‖G‖ at most
+            ``HARD_CAP`` · scale (then ``report.rounding_limited``); a residual at its
+            floor above ``HARD_CAP`` · scale is False with ``report.precision_limited``.
+        """
         norm = np.sqrt(2.0 * theta)
         if norm <= self.tolerance * scale:
             return True
@@ -265,7 +301,23 @@ class StepSolver:
         return False
 
     def branch(self, X, status, u_prev, r) -> bytes:
-        """The affine piece of G that X lies on: status, and the slip direction."""
+        """The affine piece of G that X lies on.
+
+        Parameters
+        ----------
+        X : ndarray
+            The iterate.
+        status : ndarray
+            ``Evaluation.status`` at X.
+        u_prev, r
+            As for :meth:`evaluate`.
+
+        Returns
+        -------
+        bytes
+            A key of the status and slip direction of every node (equal keys: the same
+            branch).
+        """
         xi = X[self.nf :]
         z = xi - r * (X[self.line.uf] - u_prev)
         return (status.astype(np.int8) * np.where(z > 0, 1, -1).astype(np.int8)).tobytes()
@@ -381,7 +433,25 @@ class StepSolver:
                                                min(floor, HARD_CAP * scale)))
 
     def solve(self, X0, F, u_prev) -> tuple[np.ndarray, NewtonReport]:
-        """Solve one step from the initial guess X0 with every globalisation stage."""
+        """Solve one step from the initial guess X0 with every globalisation stage.
+
+        Parameters
+        ----------
+        X0 : ndarray, shape (state_size,)
+            The state at the start of the step (m, and N/m² or N/m for ξ, p).
+        F : ndarray, shape (n_f,)
+            The load at the end of the step (N per unit depth).
+        u_prev : ndarray, shape (n_c,)
+            Bottom u at the start of the step (m).
+
+        Returns
+        -------
+        X : ndarray
+            The solution when ``report.converged``, else X0.
+        report : NewtonReport
+            ``converged`` True when one stage's last iterate passed :meth:`converged`;
+            ``strategy`` names that stage.
+        """
         ln = self.line
         report = NewtonReport(converged=False)
         self.set_reference(X0[: self.nf], F)
