@@ -45,8 +45,8 @@ True
 from __future__ import annotations
 
 from .config import ConfigError, load_config, parse_config
-from .problem import (Contact, Friction, Geometry, Load, Material, Mesh, Obstacle, Problem,
-                      SolverOptions, Supports, TimeGrid)
+from .problem import (Contact, Friction, Geometry, Load, Material, Mesh, MeshSize, Obstacle,
+                      Problem, SolverOptions, Supports, TimeGrid)
 from .results import Result
 from .io.hdf5 import read_result, write_result
 from .many import solve_each, solve_many
@@ -91,8 +91,8 @@ def solve(problem: Problem, on_step=None) -> Result:
 
 
 __all__ = [
-    "Contact", "ConfigError", "Friction", "Geometry", "Load", "Material", "Mesh", "Obstacle",
-    "Problem", "Result", "SolverOptions", "Supports", "TimeGrid", "load_config", "parse_config", "read_result",
-    "solve", "solve_each", "solve_many", "write_result",
+    "Contact", "ConfigError", "Friction", "Geometry", "Load", "Material", "Mesh", "MeshSize",
+    "Obstacle", "Problem", "Result", "SolverOptions", "Supports", "TimeGrid", "load_config",
+    "parse_config", "read_result", "solve", "solve_each", "solve_many", "write_result",
     "__version__",
 ]

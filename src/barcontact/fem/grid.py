@@ -17,7 +17,7 @@ from functools import cached_property
 
 import numpy as np
 
-from ..problem import Geometry, Mesh, Supports
+from ..problem import Geometry, MeshSize, Supports
 
 
 @dataclass(frozen=True)
@@ -25,7 +25,7 @@ class Grid:
     """The discretisation of Ω = (0, L) × (−h, h) into nx × ny rectangles."""
 
     geometry: Geometry
-    mesh: Mesh
+    mesh: MeshSize
     supports: Supports = Supports()
 
     @property
