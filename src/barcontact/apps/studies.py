@@ -290,7 +290,7 @@ def _head(rows, wall, nx) -> list[str]:
         + __doc__.split("\n\n", 1)[1].replace("\n", " "),
         "",
         "The plane-strain reference uses Q1 elements with Wilson–Taylor incompatible modes "
-        "(QM6), which do not lock in bending (tests/test_planestrain.py). Its 'w' is the "
+        "(QM6), which do not lock in bending (tests/verification/test_planestrain.py). Its 'w' is the "
         "vertical displacement of the bottom fibre, where contact acts. The distributed "
         f"normal-compliance law is used for both; nx = {nx}.",
         "",

@@ -20,7 +20,7 @@ contact line
 
 needs only three corner entries of T_k⁻¹ per mode.  This module gives S (dense), fast
 products with S, interior solves, and matrix-free products with K and |K|.  Nothing in
-it assembles the sparse K; ``tests/test_fastpath.py`` checks every operator against the
+it assembles the sparse K; ``tests/verification/test_fastpath.py`` checks every operator against the
 assembled K of ``assembly.py``.
 
 Free-DOF layout (the one of ``Grid.free_dofs``): u at (i, j), i = 1..nx, j = 0..ny, in

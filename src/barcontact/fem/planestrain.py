@@ -6,7 +6,7 @@ component gets the bubble modes (1 − ξ²) and (1 − η²), condensed out ele
 Plain Q1 locks in bending when the bar is thin (its parasitic shear grows like (a/b)²);
 the incompatible modes represent pure bending exactly on rectangles, so a thin
 cantilever with four elements across the thickness follows beam theory
-(tests/test_planestrain.py), and on rectangles QM6 passes the patch test.
+(tests/verification/test_planestrain.py), and on rectangles QM6 passes the patch test.
 
 DOFs: u at grid node (i, j) is ``j (nx+1) + i`` as in the bar model, v is ``n_u +
 j (nx+1) + i``.  The contact line is the bottom fibre: "w" in every output is v(x, −h).

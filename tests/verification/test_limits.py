@@ -123,7 +123,7 @@ def test_small_friction_tends_to_frictionless(obstacle, law):
     assert 50 < du4 / max(du6, 1e-300) < 200
 
 
-if __name__ == "__main__":  # python tests/test_limits.py: the tables of docs/verification.md
+if __name__ == "__main__":  # python tests/verification/test_limits.py: the tables of docs/verification.md
     for obstacle in (PLANAR, CIRCULAR):
         for law in ("nodal", "distributed"):
             prob = Problem(mesh=Mesh(32, 4), obstacle=obstacle, contact=Contact(1e6, law),

@@ -281,7 +281,7 @@ def test_kkt_checks_detect_a_violation():
     assert coulomb_residuals(res2)["stick"][-1] > 1e-3
 
 
-if __name__ == "__main__":  # python tests/test_kkt.py: worst residuals per case
+if __name__ == "__main__":  # python tests/verification/test_kkt.py: worst residuals per case
     runs = [(o, l, m, 32, 4, 100.0) for o, l, m in CASES]
     runs += [(PLANAR, "distributed", 0.0, 32, 4, 100.0), (CIRCULAR, "nodal", 0.0, 32, 4, 100.0),
              (TABLE, "distributed", 0.0, 32, 4, 100.0), (TABLE, "nodal", 0.4, 32, 4, 1e3),

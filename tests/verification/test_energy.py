@@ -192,7 +192,7 @@ def test_lbfgs_agrees_with_trust_region():
     assert np.linalg.norm(d2 - d1) <= 1e-4 * np.linalg.norm(d1)
 
 
-if __name__ == "__main__":  # python tests/test_energy.py: the table of docs/verification.md
+if __name__ == "__main__":  # python tests/verification/test_energy.py: the table of docs/verification.md
     for obstacle, law, nx, ny, lam, q in CASES:
         prob = frictionless(obstacle, law, nx, ny, lam, steps=1, horizontal=q)
         en = Energy(prob)

@@ -220,7 +220,7 @@ def test_mms_errors_are_small_relative_to_solution(mms_errors):
     assert mms_errors[-1, 1] < 1e-3 * wnorm
 
 
-if __name__ == "__main__":  # python tests/test_mms.py: the table of docs/verification.md
+if __name__ == "__main__":  # python tests/verification/test_mms.py: the table of docs/verification.md
     meshes = MESHES + [(128, 64)]
     rows = []
     for nx, ny in meshes:

@@ -18,10 +18,7 @@ def out(tmp_path_factory):
 
 
 def _draws(out, *extra):
-    try:
-        return run_cli("plot", out, *extra)
-    except NotImplementedError:
-        pytest.skip("plotting.plot_* are still stubs (being written in plotting.py)")
+    return run_cli("plot", out, *extra)
 
 
 def test_plot_writes_the_three_figures(out, monkeypatch):

@@ -18,7 +18,7 @@ import pytest
 import barcontact as bc
 from barcontact import ConfigError, load_config, parse_config
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = sorted((ROOT / "examples").glob("paper-*.toml"))
 
 #: The schema block of issue 2, item 2 (key -> default).

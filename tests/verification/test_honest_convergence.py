@@ -17,7 +17,7 @@ from runhelpers import FAILING, run_cli, write
 
 #: No residual above this (relative) may be called converged.
 HARD_CAP = 1e-6
-EXAMPLE = Path(__file__).parents[1] / "examples" / "paper-planar-friction.toml"
+EXAMPLE = Path(__file__).parents[2] / "examples" / "paper-planar-friction.toml"
 
 
 def _example(tmp_path, *subs, extra=""):

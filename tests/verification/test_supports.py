@@ -27,7 +27,7 @@ from barcontact.solvers.linalg import make_solver
 from barcontact.solvers.newton import StepSolver
 from barcontact.stepping import Discretization, uses_fast_path
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 KINDS = ("clamped", "simple", "free")
 FAST = {("clamped", "free"): "DN", ("free", "clamped"): "ND", ("clamped", "clamped"): "DD"}
 ACCEPTED = [("clamped", "free"), ("free", "clamped"), ("clamped", "clamped"),

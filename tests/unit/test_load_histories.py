@@ -20,7 +20,7 @@ from barcontact.stepping import Discretization
 
 from runhelpers import run_cli, write
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 TINY = {"mesh": {"nx": 4, "ny": 2}, "time": {"final": 2.0, "steps": 4}}
 
 

@@ -46,7 +46,14 @@ try:
     HAVE_DASK = True
 except ImportError:
     HAVE_DASK = False
-needs_dask = pytest.mark.skipif(not HAVE_DASK, reason="dask.distributed not installed")
+
+
+def needs_dask(test):
+    """Mark a test as a Dask test (``-m "not dask"`` leaves them out) that needs
+    dask.distributed, which the ``test`` extra installs."""
+    skip = pytest.mark.skipif(not HAVE_DASK, reason="dask.distributed not installed")
+    return pytest.mark.dask(skip(test))
+
 
 from runhelpers import run_cli  # noqa: E402  (after the optional dask import)
 

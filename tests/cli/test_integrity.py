@@ -18,7 +18,7 @@ from barcontact.io.hdf5 import ResultsFileError
 from barcontact.results import result_differences
 from runhelpers import TINY, run_cli, write
 
-OLD_FILE = Path(__file__).parent / "data" / "results-v1.h5"  # written by format version 1
+OLD_FILE = Path(__file__).parents[1] / "data" / "results-v1.h5"  # written by format version 1
 
 
 @pytest.fixture(scope="module")
