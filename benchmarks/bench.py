@@ -1,4 +1,4 @@
-"""Performance benchmark of issue 4 (not a test): python benchmarks/bench.py [--quick].
+"""Performance benchmark of the fast path (not a test): python benchmarks/bench.py [--quick].
 
 For each mesh it runs, in this one process and one after the other,
 
@@ -346,7 +346,7 @@ def with_sweeps(md: str, docs: Path) -> str:
 
 def render(rows, sweeps, fresh, big, floor_name, mach, loads, quick, fresh_note=None):
     info, vers = mach
-    L = ["# Performance (issue 4)", "",
+    L = ["# Performance", "",
          "Written by `python benchmarks/bench.py" + (" --quick" if quick else "") + "`; "
          "every number below comes from one run of it on the machine described at the end. "
          "The problem is the 11-step paper planar run (μ = 0.4, λ_nc = 100, distributed "
@@ -392,7 +392,7 @@ def render(rows, sweeps, fresh, big, floor_name, mach, loads, quick, fresh_note=
             L.append(f"| {r['mesh']} | {name} | {x['newton']} | {x['krylov']} | {fac} | "
                      f"{x['bisections']} | {fmt_mb(x['rss_peak'])} | {fmt_mb(x['rss_start'])} | "
                      f"{diff} |")
-    L += ["", "## Targets of issue 4", ""] + verdicts(rows, fresh, big)
+    L += ["", "## Targets", ""] + verdicts(rows, fresh, big)
     L += ["", f"Fresh process running only the fast path on {big[0]}×{big[1]}: "
           f"solve_time_s {fmt_t(fresh[0])}, peak resident set (VmHWM) {fmt_mb(fresh[1])} MiB "
           f"(the whole interpreter, numpy and scipy included"
@@ -428,7 +428,7 @@ NOTES = [
     "Woodbury columns (one batched solve per newly changed node) and the capacitance "
     "solves.",
     "- Small meshes: Python overhead per Newton iteration (about 0.6 ms at 128×24 for "
-    "44 iterations and the residual evaluations of the globalisation in newton.py) and "
+    "44 iterations and the residual evaluations of the globalisation in solvers/newton.py) and "
     "one small dense factorisation per step.  PARDISO factorises the 3.3k-unknown K in "
     "about 10 ms, so a Newton method with ~44 solves in Python does not reach 3 × floor "
     "here.",

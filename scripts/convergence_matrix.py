@@ -1,4 +1,4 @@
-"""Run the solver-robustness matrix of issue 2 and write docs/convergence-matrix.md.
+"""Run the solver-robustness matrix (docs/convergence-matrix.md) and write docs/convergence-matrix.md.
 
     python scripts/convergence_matrix.py            # all 256 cases, writes the doc
     python scripts/convergence_matrix.py --mesh 16x2 --no-write
@@ -78,7 +78,7 @@ def markdown(rows, total):
         "see docs/solver.md), the number of bisections, the number of steps where the "
         "rounding floor rather than the tolerance decided, the "
         "worst final relative residual ‖G‖/‖F‖ over the steps, the "
-        "worst Coulomb residual (kkt.py), and the wall time.",
+        "worst Coulomb residual (contact/residuals.py), and the wall time.",
         "",
         "| mesh | obstacle | law | μ | λ_nc | converged | iterations (max/step) | stages | bisections | floor steps | residual | Coulomb | time (s) |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|",

@@ -1,5 +1,5 @@
 """Bad input: one line on stderr naming the field and the accepted values, exit code 2,
-no traceback, and no OUTDIR left behind (issue 5, item 5)."""
+no traceback, and no OUTDIR left behind (docs/reliability.md)."""
 
 from __future__ import annotations
 

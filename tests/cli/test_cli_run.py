@@ -1,4 +1,4 @@
-"""End-to-end runs of the `barcontact` command (issue 2, item 9).
+"""End-to-end runs of the `barcontact` command (README, docs/config.md).
 
 One test runs the real paper example (128 x 24, 11 steps); the others use reduced copies
 to stay fast.  The outputs are checked against the issue's file format and against each

@@ -1,4 +1,4 @@
-"""TOML input (issue 2, item 2): the examples load, the defaults are the issue's, and
+"""TOML input (docs/config.md): the examples load, the defaults are the documented ones, and
 every bad value raises ConfigError naming the key and the accepted range.
 
 The expected defaults and the paper data are copied from the issue text and paper §5,
@@ -21,7 +21,7 @@ from barcontact import ConfigError, load_config, parse_config
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = sorted((ROOT / "examples").glob("paper-*.toml"))
 
-#: The schema block of issue 2, item 2 (key -> default).
+#: The documented schema (docs/config.md): key -> default.
 ISSUE_DEFAULTS = {
     "geometry.length": 1.0, "geometry.half_thickness": 0.05,
     "material.young": 1000.0, "material.poisson": 0.3,

@@ -1,4 +1,4 @@
-"""The Examples in the package's docstrings run (DESIGN.md: documented examples are tested)."""
+"""The Examples in the package's docstrings run (every documented example is tested)."""
 
 import doctest
 import importlib

@@ -515,7 +515,7 @@ def section_diagnostics(rep: PaperReport) -> list[str]:
     add("")
     add("Newton: total iterations over the 11 steps (largest single step); residual: the "
         "worst relative residual ‖G‖/‖F‖ of any step (target 1e-10); Coulomb: the worst "
-        "dimensionless Coulomb/KKT residual of `barcontact.kkt.coulomb_residuals` (bound, "
+        "dimensionless Coulomb/KKT residual of `barcontact.contact.residuals.coulomb_residuals` (bound, "
         "slip direction, stick, separated traction); r.-l.: steps accepted at the "
         "rounding-error floor instead of the 1e-10 target (the solver's `rounding_limited`); "
         "sep.: largest |ξ| at a separated node over all steps, relative to the case's largest "
