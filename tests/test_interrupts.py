@@ -124,11 +124,33 @@ def _enospc_on(monkeypatch, which, after: int = 0):
     monkeypatch.setattr(os, "replace", replace)
 
 
-@pytest.mark.parametrize("which,after", [("results.h5", 3), ("summary.json", 0)])
+def _enospc_in_step(monkeypatch, after: int):
+    """The in-place write of a step to results.h5 fails as h5py fails on a full disk
+    (an OSError whose errno is only in its message), after ``after`` steps and with
+    part of the step written."""
+    from barcontact.io.hdf5 import writer
+
+    real, calls = writer._write_step, []
+
+    def write_step(f, rec, *a, **k):
+        calls.append(rec.step)
+        if len(calls) > after:
+            f["steps"].create_group(f"{rec.step:06d}").create_dataset("u", data=rec.u)
+            raise OSError("Can't synchronously write data (file write failed: time = ..., "
+                          "errno = 28, error message = 'No space left on device')")
+        return real(f, rec, *a, **k)
+
+    monkeypatch.setattr(writer, "_write_step", write_step)
+
+
+@pytest.mark.parametrize("which,after", [("results.h5", 2), ("summary.json", 0)])
 def test_disk_full_is_one_line_and_keeps_completed_steps(tmp_path, monkeypatch, which, after):
     cfg = write(tmp_path / "c.toml", TINY)
     out = tmp_path / "out"
-    _enospc_on(monkeypatch, which, after)
+    if which == "results.h5":  # steps are appended in place: the step write fails
+        _enospc_in_step(monkeypatch, after)
+    else:
+        _enospc_on(monkeypatch, which, after)
     rc, _, err = run_cli("run", cfg, "-o", out, "-q")
     monkeypatch.undo()
     lines = err.strip().splitlines()
@@ -137,7 +159,7 @@ def test_disk_full_is_one_line_and_keeps_completed_steps(tmp_path, monkeypatch, 
     assert "No space left on device" in lines[0] and which in lines[0]
     assert not _temporaries(out)
     stored = bc.read_result(out / "results.h5")
-    # header + 2 steps replaced results.h5 before the 3rd step's replace failed
+    # 2 steps were committed before the 3rd step's write failed half-way
     assert stored.steps == ([1, 2] if which == "results.h5" else [1, 2, 3, 4])
     assert not (out / "summary.json").exists()
 

@@ -222,6 +222,80 @@ def _file_name() -> Field:
     return Field(check, accepted)
 
 
+#: The per-step fields of results.h5 that ``[output] fields`` may name, and those that
+#: are always needed (``--resume`` restarts from them; ``v`` only for plane strain).
+OUTPUT_FIELDS = ("u", "w", "v", "pressure", "traction", "status", "penetration", "stress",
+                 "displacement", "line_displacement")
+RESUME_FIELDS = ("u", "w", "v", "pressure", "traction", "status")
+COMPRESSIONS = ("none", "gzip", "lzf")
+
+
+def _fields() -> Field:
+    accepted = (f"a list of names from {', '.join(OUTPUT_FIELDS)} that includes "
+                f"{', '.join(RESUME_FIELDS)} (--resume restarts from them)")
+
+    def check(key, v):
+        if not isinstance(v, (list, tuple)) or not all(isinstance(n, str) for n in v):
+            _fail(key, accepted, v)
+        unknown = [n for n in v if n not in OUTPUT_FIELDS]
+        if unknown:
+            raise ConfigError(f"{key}: unknown field {unknown[0]!r}; accepted: "
+                              f"{', '.join(OUTPUT_FIELDS)}{_suggest(unknown[0], OUTPUT_FIELDS)}")
+        missing = [n for n in RESUME_FIELDS if n not in v]
+        if missing:
+            raise ConfigError(f"{key}: leaves out {', '.join(missing)}, which --resume needs "
+                              f"to continue the run; add them")
+        return tuple(n for n in OUTPUT_FIELDS if n in v)
+
+    return Field(check, accepted)
+
+
+@dataclass(frozen=True)
+class OutputOptions:
+    """The ``[output]`` section: what results.h5 stores (docs/config.md).
+
+    Attributes
+    ----------
+    every : int
+        Store every ``every``-th step, and always the last one (1: every step).
+    compression : str
+        HDF5 filter of the per-step arrays: "none", "gzip" or "lzf".
+    fields : tuple of str
+        The per-step fields stored (:data:`OUTPUT_FIELDS`); always includes
+        :data:`RESUME_FIELDS`.
+    """
+
+    every: int = 1
+    compression: str = "none"
+    fields: tuple = OUTPUT_FIELDS
+
+
+def output_options(data: dict) -> OutputOptions:
+    """The :class:`OutputOptions` of a TOML-like dict (its ``[output]`` table).
+
+    Parameters
+    ----------
+    data : dict
+        The whole config, as ``tomllib.loads`` returns it.
+
+    Returns
+    -------
+    OutputOptions
+        Defaults for every key that is not given.
+
+    Raises
+    ------
+    ConfigError
+        A key of ``[output]`` is unknown or its value is not accepted (one line).
+    """
+    raw = _section(data, "output") if isinstance(data, dict) else {}
+    vals = {}
+    for key, (fld, default) in SCHEMA["output"].items():
+        v = fld.check(f"output.{key}", raw[key]) if key in raw else default
+        vals[key] = OUTPUT_FIELDS if v is None else v
+    return OutputOptions(**vals)
+
+
 #: section → key → (Field, default); a default of REQUIRED must be given by the user.
 REQUIRED = object()
 #: Upper bounds that keep a typo (nx = 1280000) from exhausting memory instead of failing.
@@ -267,6 +341,9 @@ SCHEMA: dict[str, dict[str, tuple[Field, Any]]] = {
     "model": {"kind": (_choice(MODEL_KINDS), "bar")},
     "supports": {"left": (_choice(SUPPORT_KINDS), "clamped"),
                  "right": (_choice(SUPPORT_KINDS), "free")},
+    # Not part of the Problem: what results.h5 stores (OutputOptions, output_options).
+    "output": {"every": (_integer(1, MAX_STEPS), 1),
+               "compression": (_choice(COMPRESSIONS), "none"), "fields": (_fields(), None)},
 }
 #: Which obstacle keys each kind uses.
 OBSTACLE_KEYS = {"planar": ("level",), "circular": ("center", "radius"),

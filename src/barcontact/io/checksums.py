@@ -54,9 +54,22 @@ def digests(values: dict) -> dict:
     return {k: hashlib.sha256(canonical(v)).hexdigest() for k, v in values.items()}
 
 
-def seal(g, root=None) -> None:
-    """Write the digest attribute of a complete group (last, after all its members)."""
-    g.attrs[DIGEST_ATTR] = json.dumps(digests(group_values(g, root)), sort_keys=True)
+def seal(g, root=None, override: dict | None = None) -> None:
+    """Write the digest attribute of a complete group (last, after all its members).
+
+    Parameters
+    ----------
+    g : h5py.Group
+        The complete group.
+    root : h5py.File, optional
+        With it, the digest also covers the run-end root attributes (``/run``).
+    override : dict, optional
+        Values (keyed as in :func:`group_values`) to digest instead of those in the
+        file: the value a member is about to take, so that it can be set last.
+    """
+    values = group_values(g, root)
+    values.update(override or {})
+    g.attrs[DIGEST_ATTR] = json.dumps(digests(values), sort_keys=True)
 
 
 def member(label: str, key: str) -> str:

@@ -32,7 +32,7 @@ LOCK = ".barcontact.lock"
 TEMPORARIES = (".*.tmp",)
 _FIGURES = ("*.png", "*.pdf", "*.svg")
 _RUN_FILES = ("summary.json", "contact.csv", "results.h5", "results.xdmf",
-              "deformed-step*.png", "profiles-step*.png", "status-map.png")
+              ".results.h5.checkpoint", "deformed-step*.png", "profiles-step*.png", "status-map.png")
 #: Per command, the paths (relative to OUTDIR, ``fnmatch`` patterns; ``/`` separates
 #: levels) that it or ``barcontact plot`` writes; directories end in ``/``.
 WRITES = {

@@ -19,9 +19,10 @@ from typing import Callable
 
 from .._version import __version__
 from ..results import Result, StepRecord
-from .hdf5 import (H5_NAME, XDMF_NAME, ResultsDamagedError, ResultsFileError, ResultsWriter,
-                   current_environment, environment_differences, problem_to_dict,
-                   read_environment, read_result, read_stored_config)
+from .hdf5 import (CHECKPOINT_NAME, H5_NAME, XDMF_NAME, ResultsDamagedError, ResultsFileError,
+                   ResultsWriter, current_environment, environment_differences,
+                   problem_to_dict, read_environment, read_output_options, read_result,
+                   read_stored_config)
 from .outdir import OutdirError, check_output_name, prepare_outdir, resume_outdir
 from .text import CONTACT_NAME, SUMMARY_NAME, write_contact_csv, write_summary
 
@@ -86,7 +87,7 @@ class _Start:
 def run_to_dir(problem, outdir, *, config_text: str | None = None, resume: bool = False,
                overwrite: bool = False, command: str = "run",
                on_step: Callable[[StepRecord], None] | None = None,
-               config_path: Path | None = None) -> RunOutcome:
+               config_path: Path | None = None, output=None) -> RunOutcome:
     """Solve ``problem`` into ``outdir`` as ``barcontact run`` does, without the CLI.
 
     Writes OUTDIR/results.h5 and results.xdmf after every converged step, then
@@ -118,6 +119,10 @@ def run_to_dir(problem, outdir, *, config_text: str | None = None, resume: bool 
         time.
     config_path : Path, optional
         The config file, so that ``overwrite`` never empties the directory holding it.
+    output : OutputOptions, optional
+        What results.h5 stores (:class:`barcontact.config.OutputOptions`); default: the
+        ``[output]`` section of ``config_text``.  A resumed run keeps the options of
+        the file it continues.
 
     Returns
     -------
@@ -162,26 +167,37 @@ def run_to_dir(problem, outdir, *, config_text: str | None = None, resume: bool 
     lock = (resume_outdir(out, command) if resume else
             prepare_outdir(out, overwrite, resumable=True, command=command, config=config_path))
     try:
-        st = _resumed(problem, out, config_text) if resume else _fresh(problem, out, config_text)
+        st = _resumed(problem, out, config_text) if resume else \
+            _fresh(problem, out, config_text, _output_options(output, config_text))
         return _solve_and_write(problem, out, st, on_step)
     finally:
         lock.release()  # temporaries removed, however the call ends
 
 
-def _fresh(problem, out: Path, config_text: str | None) -> _Start:
+def _output_options(output, config_text: str | None):
+    from ..config import OutputOptions, loads_toml, output_options
+
+    if output is not None:
+        return output
+    return output_options(loads_toml(config_text)) if config_text else OutputOptions()
+
+
+def _fresh(problem, out: Path, config_text: str | None, output=None) -> _Start:
     from ..contact.obstacles import gap
     from ..fem.grid import Grid
 
     grid = Grid(problem.geometry, problem.mesh)
     acc = Result.empty(problem, grid, gap(problem.obstacle, grid.x,
                                           problem.geometry.half_thickness))
-    return _Start(acc, ResultsWriter(out, problem, acc.x, acc.y, acc.gap, config_text))
+    return _Start(acc, ResultsWriter(out, problem, acc.x, acc.y, acc.gap, config_text,
+                                     options=output))
 
 
 def _resumed(problem, out: Path, config_text: str | None) -> _Start:
     from ..stepping import Discretization, state_from_result
 
-    acc = _restart_point(_stored_run(out, problem))
+    stored, h5 = _stored_run(out, problem)
+    acc = _restart_point(stored)
     done = len(acc.steps)
     disc = start = None
     if done:
@@ -192,10 +208,10 @@ def _resumed(problem, out: Path, config_text: str | None) -> _Start:
                                pressure=rec["pressure"][-1])
         start = (acc.steps[-1], X0)
     log.info("resuming %s after step %d of %d", out, done, problem.time.steps)
-    h5 = out / H5_NAME
     original = read_stored_config(h5)  # the problem is the same; keep its config text
     writer = ResultsWriter.from_result(out, acc, config_text if original is None else original,
-                                       environment=_stored_environment(h5))
+                                       environment=_stored_environment(h5),
+                                       options=read_output_options(h5))
     return _Start(acc, writer, disc, start, done)
 
 
@@ -287,23 +303,42 @@ def _merge(acc: Result, result: Result, previous_time: float, io_run: float) -> 
 
 
 # ------------------------------------------------------------------ resuming
-def _stored_run(out: Path, problem) -> Result:
-    """The Result stored in OUTDIR/results.h5, checked against ``problem``."""
+def _stored_run(out: Path, problem) -> tuple[Result, Path]:
+    """The Result stored in OUTDIR/results.h5, checked against ``problem``, and the file
+    it was read from (the checkpoint copy if results.h5 cannot be read)."""
     h5 = out / H5_NAME
     if not h5.is_file():
         raise OutputError(f"resume: {h5} not found; nothing to resume (run without --resume)")
     try:
-        stored = read_result(h5)
+        stored, h5 = _read_or_checkpoint(h5, out / CHECKPOINT_NAME)
     except ResultsDamagedError as exc:  # its message is complete: "results: ... damaged"
         raise OutputError(str(exc)) from None
     except (ResultsFileError, OSError, KeyError) as exc:
         raise OutputError(f"resume: cannot read {h5}: {exc}") from None
     _check_same_problem(h5, problem_to_dict(stored.problem), problem_to_dict(problem))
-    steps = list(stored.steps)
-    if steps != list(range(1, len(steps) + 1)):
+    steps, every = list(stored.steps), read_output_options(h5).every
+    if steps[:-1] != list(range(every, every * len(steps), every)) or (
+            steps and steps[-1] <= every * (len(steps) - 1)):
         raise OutputError(f"resume: {h5} holds steps {steps}, not 1..k; cannot continue it")
     _warn_other_version(h5)
-    return stored
+    return stored, h5
+
+
+def _read_or_checkpoint(h5: Path, copy: Path):
+    """(read_result(h5), h5); if that fails and the checkpoint copy reads, (its Result,
+    copy)."""
+    try:
+        return read_result(h5), h5
+    except (ResultsFileError, OSError, KeyError) as exc:
+        if not copy.is_file():
+            raise
+        try:
+            stored = read_result(copy)
+        except (ResultsFileError, OSError, KeyError):
+            raise exc from None
+        log.warning("resume: %s cannot be read (%s); continuing from its checkpoint copy, "
+                    "which holds %d steps", h5, exc, len(stored.steps))
+        return stored, copy
 
 
 def _check_same_problem(h5: Path, old: dict, new: dict) -> None:

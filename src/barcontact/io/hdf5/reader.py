@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ...contact.laws import penetration
 from ...results import Result
 from ..checksums import DIGEST_ATTR, RUN_ROOT_ATTRS, group_values, typed, unexpected, verify
 from .schema import (FORMAT, FORMAT_VERSION, ResultsDamagedError, ResultsFileError,
@@ -169,10 +170,55 @@ def _read(path: Path, f) -> Result:
         raise ResultsFileError(f"{path}: format version {version} is "
                                f"newer than this barcontact reads ({FORMAT_VERSION})")
     res, nx, ny = _read_header(rd)
-    for name in sorted(f["steps"]):
+    for name in _committed(f, sorted(f["steps"])):
         _read_step(rd, name, res, nx, ny)
     _read_run(rd, res)
     return res
+
+
+def _committed(f, names: list[str]) -> list[str]:
+    """The step groups to read: in a running file, not those beyond the root attribute
+    ``steps_completed`` (a step being appended when the writer died: docs/
+    results-format.md, "Crash safety"); they are not even opened, as their HDF5
+    objects may be incomplete.  A finished file is complete: every group is read."""
+    limit = f.attrs.get("steps_completed")
+    if f.attrs.get("run_state") != "running" or limit is None:
+        return names
+    try:
+        limit = int(limit)
+    except (TypeError, ValueError):
+        return names  # the typed checks of the steps report it
+    partial = [n for n in names if n.isdigit() and int(n) > limit]
+    if partial:
+        log.info("results: ignoring step group(s) %s beyond steps_completed = %d (a step "
+                 "not committed when the run stopped)", ", ".join(partial), limit)
+    return [n for n in names if n not in partial]
+
+
+def read_output_options(path):
+    """The ``[output]`` options a results file was written with (root attributes
+    ``output_every``, ``output_compression``, ``output_fields``).
+
+    Parameters
+    ----------
+    path : path-like
+        A results.h5 file.
+
+    Returns
+    -------
+    OutputOptions
+        The defaults (every step, every field, no compression) for a file written
+        before the options existed.
+    """
+    from ...config import OUTPUT_FIELDS, OutputOptions
+
+    path, f = _open(path)
+    with f:
+        a = f.attrs
+        fields = json.loads(a["output_fields"]) if "output_fields" in a else OUTPUT_FIELDS
+        return OutputOptions(every=int(a.get("output_every", 1)),
+                             compression=str(a.get("output_compression", "none")),
+                             fields=tuple(fields))
 
 
 def _read_header(rd: _Reader) -> tuple[Result, int, int]:
@@ -214,14 +260,19 @@ def _read_step(rd: _Reader, name: str, res: Result, nx: int, ny: int) -> None:
     shapes = {"u": (ny + 1, nx + 1), "w": node, "penetration": node, "pressure": node,
               "traction": node}
     for k, shape in shapes.items():
+        if k == "penetration" and k not in g:  # left out by [output] fields: derived
+            res.records[k].append(penetration(res.records["w"][-1], res.gap))
+            continue
         res.records[k].append(rd.typed(label, g, k, "float array", shape))
     res.records["status"].append(rd.typed(label, g, "status", "int array", node))
-    stress = rd.typed(label, g, "stress", "float array", (nx * ny, 3))
-    res.records["stress"].append(stress.reshape(ny, nx, 3))
+    if "stress" in g:  # left out by [output] fields: Result.stress stays empty
+        stress = rd.typed(label, g, "stress", "float array", (nx * ny, 3))
+        res.records["stress"].append(stress.reshape(ny, nx, 3))
     if "v" in g:
         res.records["v"].append(rd.typed(label, g, "v", "float array", (ny + 1, nx + 1)))
     for k in ("displacement", "line_displacement"):  # derived; checked, not returned
-        rd.typed(label, g, k, "float array", (None, 3))
+        if k in g:
+            rd.typed(label, g, k, "float array", (None, 3))
     res.newton_iterations.append(int(rd.typed(label, g, "@newton_iterations", "int")))
     res.krylov_iterations.append(int(rd.typed(label, g, "@krylov_iterations", "int")))
     res.strategies.append(str(rd.typed(label, g, "@strategy", "str")))

@@ -1,17 +1,31 @@
 """Writing results.h5: step by step (:class:`ResultsWriter`, ``barcontact run``) or a
 whole Result at once (:func:`write_result`, :func:`write_outputs`).
 
-Crash safety: every change to results.h5 is made on a copy that is then renamed into
-place (``os.replace``), so results.h5 is at every instant a complete, closed HDF5 file
-holding every completed step, whatever happens to the writing process (SIGKILL
-included).  The price is one file copy per step, O(steps × file size) bytes over a run.
+Crash safety (docs/results-format.md, "Crash safety").  The header (``/input``,
+``/mesh``, ``/line``) is written to a temporary file renamed into place, so results.h5
+exists only once it is a complete file.  Each step is then appended in place: its group
+is written and flushed, and only then is the root attribute ``steps_completed`` (the
+number of the last committed step) raised, flushed and fsynced.  A reader ignores a step
+group beyond ``steps_completed`` (a step being written when the process died), and
+``--resume`` rewrites the file without it.  The cost per step is the step's own bytes, so
+a run's output grows linearly with its steps.
+
+The risk accepted: HDF5 (h5py's default file format) does not order its metadata writes,
+so a SIGKILL *during* a flush could leave the file's structure inconsistent; the old
+copy-and-rename was immune.  SWMR mode, designed for this, cannot create groups, so
+it would need another layout.  The fallback: whenever results.h5 has doubled in size a
+copy of it is renamed into ``.results.h5.checkpoint`` (a few copies over a run, linear
+in total), and ``--resume`` continues from that copy if results.h5 cannot be read.  It
+is removed when the run ends.
 Every group but ``/environment`` is sealed with its digest (:mod:`..checksums`).
 """
 
 from __future__ import annotations
 
+import errno
 import json
 import os
+import re
 import shutil
 import time
 from pathlib import Path
@@ -19,6 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from ..._version import __version__
+from ...config import OUTPUT_FIELDS, OutputOptions
 from ...fem.grid import Grid
 from ...problem import Problem
 from ...results import Result, StepRecord
@@ -27,7 +42,8 @@ from ..checksums import seal
 from ..text import CONTACT_NAME, SUMMARY_NAME, write_contact_csv, write_summary
 from ..xdmf import write_xdmf, xdmf_document, xdmf_step_grids
 from .environment import write_environment
-from .schema import FORMAT, FORMAT_VERSION, H5_NAME, XDMF_NAME, problem_to_dict, step_group_name
+from .schema import (CHECKPOINT_NAME, FORMAT, FORMAT_VERSION, H5_NAME, XDMF_NAME,
+                     problem_to_dict, step_group_name)
 
 
 def _str(v: str):
@@ -72,7 +88,55 @@ def _write_header(f, problem: Problem, x, y, gap, config_text: str | None,
 
 
 
-def _write_step(f, rec: StepRecord, newton, bisections) -> None:
+def _write_options(f, options: OutputOptions) -> None:
+    """Record ``[output]`` as root attributes: ``--resume`` continues with the same.
+    Left out at the defaults, so that such a file is that of before the options
+    existed (and equals what :func:`write_result` writes)."""
+    if options == OutputOptions():
+        return
+    f.attrs["output_every"] = np.int64(options.every)
+    f.attrs["output_compression"] = str(options.compression)
+    f.attrs["output_fields"] = json.dumps(list(options.fields))
+
+
+def _filters(options: OutputOptions) -> dict:
+    if options.compression == "none":
+        return {}
+    return {"compression": options.compression, "shuffle": True}
+
+
+def _step_fields(rec: StepRecord) -> dict:
+    """The per-step arrays by name, as stored (float64, status int8, stress (n, 3))."""
+    u = np.asarray(rec.u, dtype=np.float64)
+    w = np.asarray(rec.w, dtype=np.float64)
+    out = {"u": u, "w": w}
+    for k in ("penetration", "pressure", "traction"):
+        out[k] = np.asarray(getattr(rec, k), dtype=np.float64)
+    out["status"] = np.asarray(rec.status, dtype=np.int8)
+    out["stress"] = np.asarray(rec.stress, dtype=np.float64).reshape(-1, 3)
+    if rec.v is not None:  # plane strain: the vertical displacement field
+        out["v"] = np.asarray(rec.v, dtype=np.float64)
+    # Views for XDMF / ParaView (derived: the bar's w depends on x only, so it is
+    # repeated up y; plane strain has its own v field).
+    ny1, nx1 = u.shape
+    disp = np.zeros((ny1 * nx1, 3))
+    disp[:, 0] = u.ravel()
+    disp[:, 1] = np.tile(w, ny1) if rec.v is None else np.asarray(rec.v).ravel()
+    out["displacement"] = disp
+    ld = np.zeros((nx1, 3))
+    ld[:, 0], ld[:, 1] = u[0], w
+    out["line_displacement"] = ld
+    return out
+
+
+_WRITE_ORDER = ("u", "w", "penetration", "pressure", "traction", "status", "stress", "v",
+                "displacement", "line_displacement")
+assert set(_WRITE_ORDER) == set(OUTPUT_FIELDS)
+
+
+def _write_step(f, rec: StepRecord, newton, bisections,
+                options: OutputOptions | None = None) -> None:
+    options = options or OutputOptions()
     g = f["steps"].create_group(step_group_name(rec.step))
     g.attrs["step"] = np.int64(rec.step)
     g.attrs["time"] = np.float64(rec.time)
@@ -80,31 +144,17 @@ def _write_step(f, rec: StepRecord, newton, bisections) -> None:
     g.attrs["krylov_iterations"] = np.int64(newton["krylov_iterations"])
     g.attrs["strategy"] = str(newton["strategy"])
     g.attrs["rounding_limited"] = bool(newton.get("rounding_limited", False))
-    u = np.asarray(rec.u, dtype=np.float64)
-    w = np.asarray(rec.w, dtype=np.float64)
-    g.create_dataset("u", data=u)
-    g.create_dataset("w", data=w)
-    for k in ("penetration", "pressure", "traction"):
-        g.create_dataset(k, data=np.asarray(getattr(rec, k), dtype=np.float64))
-    g.create_dataset("status", data=np.asarray(rec.status, dtype=np.int8))
-    stress = np.asarray(rec.stress, dtype=np.float64)
-    g.create_dataset("stress", data=stress.reshape(-1, 3))
-    g.create_dataset("residuals", data=np.asarray(newton["residuals"], dtype=np.float64))
-    g.create_dataset("active_set_changes",
-                     data=np.asarray(newton["active_set_changes"], dtype=np.int64))
-    g.create_dataset("bisections", data=_bisection_table(bisections))
-    if rec.v is not None:  # plane strain: the vertical displacement field
-        g.create_dataset("v", data=np.asarray(rec.v, dtype=np.float64))
-    # Views for XDMF / ParaView (derived: the bar's w depends on x only, so it is
-    # repeated up y; plane strain has its own v field).
-    ny1, nx1 = u.shape
-    disp = np.zeros((ny1 * nx1, 3))
-    disp[:, 0] = u.ravel()
-    disp[:, 1] = np.tile(w, ny1) if rec.v is None else np.asarray(rec.v).ravel()
-    g.create_dataset("displacement", data=disp)
-    ld = np.zeros((nx1, 3))
-    ld[:, 0], ld[:, 1] = u[0], w
-    g.create_dataset("line_displacement", data=ld)
+    filters = _filters(options)
+    fields = _step_fields(rec)
+    for k in _WRITE_ORDER:  # as before [output] existed: the same file layout
+        if k in options.fields and k in fields:
+            g.create_dataset(k, data=fields[k], **(filters if fields[k].size else {}))
+        if k == "stress":  # the Newton statistics sat between stress and v
+            g.create_dataset("residuals", data=np.asarray(newton["residuals"],
+                                                          dtype=np.float64))
+            g.create_dataset("active_set_changes",
+                             data=np.asarray(newton["active_set_changes"], dtype=np.int64))
+            g.create_dataset("bisections", data=_bisection_table(bisections))
     seal(g)
 
 
@@ -122,10 +172,12 @@ def _newton_of(rec: StepRecord) -> dict:
 
 
 def _write_run(f, result: Result) -> None:
+    """``/run`` and the root attributes of the end; ``run_state`` becomes "finished"
+    last, in a flush of its own, so that a file killed on the way still reads as a
+    running one (its ``/run`` is ignored) rather than as a finished one without it."""
     if "run" in f:
         del f["run"]
     r = f.create_group("run")
-    f.attrs["run_state"] = "finished"
     f.attrs["converged"] = bool(result.converged)
     f.attrs["failed_step"] = np.int64(-1 if result.failed_step is None else result.failed_step)
     f.attrs["message"] = str(result.message)
@@ -136,7 +188,9 @@ def _write_run(f, result: Result) -> None:
     r.create_dataset("failed_bisections", data=_bisection_table(failed))
     if result.final_state is not None:
         r.create_dataset("final_state", data=np.asarray(result.final_state, dtype=np.float64))
-    seal(r, root=f)
+    seal(r, root=f, override={"/run_state": "finished"})
+    f.flush()
+    f.attrs["run_state"] = "finished"
 
 
 def _fsync(path: Path) -> None:
@@ -183,7 +237,8 @@ class ResultsWriter:
     """Writes OUTDIR/results.h5 and OUTDIR/results.xdmf step by step.
 
     ``ResultsWriter(outdir, problem, x, y, gap, config_text)`` creates both files with
-    no steps; ``append(rec)`` adds one converged step; ``finish(result)`` records how the
+    no steps; ``append(rec)`` adds one converged step (in place: see the module
+    docstring); ``finish(result)`` records how the
     run ended.  ``ResultsWriter.from_result(outdir, result, config_text)`` starts from the
     steps of an earlier Result (``--resume``).
 
@@ -204,6 +259,9 @@ class ResultsWriter:
     environment : dict, optional
         What ``/environment`` records (default: this process's,
         :func:`barcontact.io.hdf5.current_environment`).
+    options : OutputOptions, optional
+        The ``[output]`` section: which steps and fields are stored, and how
+        (default: every step, every field, uncompressed).
 
     Attributes
     ----------
@@ -212,30 +270,39 @@ class ResultsWriter:
     """
 
     def __init__(self, outdir, problem: Problem, x, y, gap, config_text: str | None,
-                 result: Result | None = None, environment: dict | None = None):
+                 result: Result | None = None, environment: dict | None = None,
+                 options: OutputOptions | None = None):
         t0 = time.perf_counter()
         self.outdir = Path(outdir)
         self.h5 = self.outdir / H5_NAME
         self.xdmf = self.outdir / XDMF_NAME
+        self.checkpoint = self.outdir / CHECKPOINT_NAME
+        self.options = options or OutputOptions()
+        self.steps_total = problem.time.steps
         self.grid = Grid(problem.geometry, problem.mesh)
         self.times: list[tuple[int, float]] = []
         self._grids: list[tuple[str, str]] = []  # XDMF fragments per step, made once
+        self._pending: StepRecord | None = None  # the last step solved, if not stored
+        self._checkpoint_size = 0
         self.solve_time_s = 0.0
         with _Replace(self.h5, copy=False) as f:
             _write_header(f, problem, x, y, gap, config_text, environment)
+            _write_options(f, self.options)
             if result is not None:
                 for k, rec in enumerate(_records(result)):
-                    _write_step(f, rec, _newton_at(result, k), _bisections_at(result, rec.step))
+                    _write_step(f, rec, _newton_at(result, k), _bisections_at(result, rec.step),
+                                self.options)
                     self._add_xdmf_step(rec.step, rec.time)
                 self.solve_time_s = float(result.solve_time_s)
-                f.attrs["steps_completed"] = np.int64(len(self.times))
+                f.attrs["steps_completed"] = np.int64(result.steps[-1] if result.steps else 0)
                 f.attrs["solve_time_s"] = self.solve_time_s
         self._write_xdmf()
         self.io_time_s = time.perf_counter() - t0
 
     def _add_xdmf_step(self, n: int, t: float) -> None:
         self.times.append((n, float(t)))
-        self._grids.append(xdmf_step_grids(H5_NAME, self.grid.nx, self.grid.ny, n, t))
+        grids = xdmf_step_grids(H5_NAME, self.grid.nx, self.grid.ny, n, t)
+        self._grids.append(_without_fields(grids, self.options.fields))
 
     def _write_xdmf(self) -> None:
         atomic_write_text(self.xdmf, xdmf_document([g[0] for g in self._grids],
@@ -243,31 +310,107 @@ class ResultsWriter:
 
     @classmethod
     def from_result(cls, outdir, result: Result, config_text: str | None,
-                    environment: dict | None = None) -> "ResultsWriter":
+                    environment: dict | None = None,
+                    options: OutputOptions | None = None) -> "ResultsWriter":
         """A writer whose files start with the steps of ``result`` (``--resume``);
-        ``result.solve_time_s`` (s) is the running total it continues."""
+        ``result.solve_time_s`` (s) is the running total it continues.  The file is
+        written afresh, so a partly written step of the file it continues is gone."""
         return cls(outdir, result.problem, result.x, result.y, result.gap, config_text,
-                   result=result, environment=environment)
+                   result=result, environment=environment, options=options)
 
     def append(self, rec: StepRecord, solve_time_s: float | None = None) -> None:
         """Add one converged step (its bisections from ``rec.bisections``); its solve
-        time (s) is added to the file's running total ``solve_time_s``."""
+        time (s) is added to the file's running total ``solve_time_s``.  With
+        ``options.every > 1`` only every k-th step and the last are stored; a step
+        not stored is kept until the next, and stored by :meth:`finish` if the run
+        ends before."""
         t0 = time.perf_counter()
-        with _Replace(self.h5, copy=True) as f:
-            _write_step(f, rec, _newton_of(rec), rec.bisections)
-            self.solve_time_s += solve_time_s or 0.0
-            f.attrs["steps_completed"] = np.int64(len(f["steps"]))
-            f.attrs["solve_time_s"] = self.solve_time_s
-        self._add_xdmf_step(rec.step, rec.time)
-        self._write_xdmf()
+        self.solve_time_s += solve_time_s or 0.0
+        n = rec.step
+        if n % self.options.every == 0 or n >= self.steps_total:
+            self._store(rec, _newton_of(rec), rec.bisections)
+        else:
+            self._pending = rec
         self.io_time_s += time.perf_counter() - t0
 
+    def _store(self, rec: StepRecord, newton: dict, bisections) -> None:
+        import h5py
+
+        try:
+            # No HDF5 file lock: a reader (a progress poll, a test) may open the file
+            # between steps, and must not make the writer fail, nor the writer it.
+            with h5py.File(self.h5, "a", locking=False) as f:
+                _write_step(f, rec, newton, bisections, self.options)
+                f.flush()  # the whole step is in the file before the counter says so
+                f.attrs["steps_completed"] = np.int64(rec.step)
+                f.attrs["solve_time_s"] = self.solve_time_s
+                f.flush()
+                os.fsync(f.id.get_vfd_handle())
+        except OSError as exc:
+            raise _write_error(exc, self.h5) from exc
+        self._pending = None
+        self._add_xdmf_step(rec.step, rec.time)
+        self._write_xdmf()
+        self._keep_checkpoint()
+
+    def _keep_checkpoint(self) -> None:
+        """Copy results.h5 to the checkpoint whenever it has doubled since the last
+        copy: O(final size) bytes in all, and at most half the steps to compute again
+        if results.h5 itself is damaged by a kill during a flush."""
+        size = self.h5.stat().st_size
+        if size < 2 * self._checkpoint_size:
+            return
+        fd, tmp = temp_file(self.checkpoint)
+        os.close(fd)
+        try:
+            shutil.copyfile(self.h5, tmp)
+            _fsync(Path(tmp))
+            os.replace(tmp, self.checkpoint)
+        finally:
+            Path(tmp).unlink(missing_ok=True)
+        self._checkpoint_size = size
+
     def finish(self, result: Result) -> None:
-        """Record converged / failed_step / message / last residuals / final state."""
+        """Store the last step if ``every`` skipped it, then record converged /
+        failed_step / message / last residuals / final state, and remove the
+        checkpoint copy (the file is complete)."""
+        import h5py
+
         t0 = time.perf_counter()
-        with _Replace(self.h5, copy=True) as f:
-            _write_run(f, result)
+        if self._pending is not None:
+            self._store(self._pending, _newton_of(self._pending), self._pending.bisections)
+        try:
+            with h5py.File(self.h5, "a", locking=False) as f:
+                _write_run(f, result)
+                f.flush()
+                os.fsync(f.id.get_vfd_handle())
+        except OSError as exc:
+            raise _write_error(exc, self.h5) from exc
+        self.checkpoint.unlink(missing_ok=True)
         self.io_time_s += time.perf_counter() - t0
+
+
+def _write_error(exc: OSError, path: Path) -> OSError:
+    """An h5py write error as an OSError naming the file (the CLI prints its strerror);
+    h5py puts the C errno only in its message ("errno = 28")."""
+    if exc.errno is not None and exc.filename:
+        return exc
+    code = exc.errno
+    if code is None:
+        m = re.search(r"errno = (\d+)", str(exc))
+        code = int(m.group(1)) if m else errno.EIO
+    return OSError(code, os.strerror(code), str(path))
+
+
+def _without_fields(grids: tuple[str, str], fields) -> tuple[str, str]:
+    """The XDMF step grids without the attributes of per-step datasets left out by
+    ``[output] fields`` (a reference to a missing dataset would fail in ParaView)."""
+    gone = [k for k in OUTPUT_FIELDS if k not in fields]
+    if not gone:
+        return grids
+    pattern = re.compile(r'        <Attribute Name="[^"]*"[^>]*>\n[^\n]*/steps/\d+/(?:%s)'
+                         r'</DataItem>\n        </Attribute>\n' % "|".join(gone))
+    return tuple(pattern.sub("", g) for g in grids)
 
 
 def remove_stale_temporaries(outdir) -> list[Path]:
@@ -326,7 +469,7 @@ def write_result(result: Result, path, config_text: str | None = None) -> None:
         _write_header(f, result.problem, result.x, result.y, result.gap, config_text)
         for k, rec in enumerate(_records(result)):
             _write_step(f, rec, _newton_at(result, k), _bisections_at(result, rec.step))
-        f.attrs["steps_completed"] = np.int64(len(result.steps))
+        f.attrs["steps_completed"] = np.int64(result.steps[-1] if result.steps else 0)
         _write_run(f, result)
 
 
