@@ -54,7 +54,7 @@ def digests(values: dict) -> dict:
     return {k: hashlib.sha256(canonical(v)).hexdigest() for k, v in values.items()}
 
 
-def seal(g, root=None, override: dict | None = None) -> None:
+def seal(g, root=None, override: dict | None = None, values: dict | None = None) -> None:
     """Write the digest attribute of a complete group (last, after all its members).
 
     Parameters
@@ -66,8 +66,11 @@ def seal(g, root=None, override: dict | None = None) -> None:
     override : dict, optional
         Values (keyed as in :func:`group_values`) to digest instead of those in the
         file: the value a member is about to take, so that it can be set last.
+    values : dict, optional
+        Every member's value as written, keyed as in :func:`group_values`, each of the
+        dtype it has in the file; instead of reading the group back.
     """
-    values = group_values(g, root)
+    values = dict(values) if values is not None else group_values(g, root)
     values.update(override or {})
     g.attrs[DIGEST_ATTR] = json.dumps(digests(values), sort_keys=True)
 

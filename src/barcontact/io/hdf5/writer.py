@@ -37,13 +37,17 @@ from ...config import OUTPUT_FIELDS, OutputOptions
 from ...fem.grid import Grid
 from ...problem import Problem
 from ...results import Result, StepRecord
-from ..atomic import atomic_write_text, temp_file
+from ..atomic import temp_file
 from ..checksums import seal
 from ..text import CONTACT_NAME, SUMMARY_NAME, write_contact_csv, write_summary
 from ..xdmf import write_xdmf, xdmf_document, xdmf_step_grids
 from .environment import write_environment
 from .schema import (CHECKPOINT_NAME, FORMAT, FORMAT_VERSION, H5_NAME, XDMF_NAME,
                      problem_to_dict, step_group_name)
+
+
+#: The longest time (s) that committed steps may stay in the page cache only.
+SYNC_INTERVAL_S = 1.0
 
 
 def _str(v: str):
@@ -138,24 +142,28 @@ def _write_step(f, rec: StepRecord, newton, bisections,
                 options: OutputOptions | None = None) -> None:
     options = options or OutputOptions()
     g = f["steps"].create_group(step_group_name(rec.step))
-    g.attrs["step"] = np.int64(rec.step)
-    g.attrs["time"] = np.float64(rec.time)
-    g.attrs["newton_iterations"] = np.int64(newton["iterations"])
-    g.attrs["krylov_iterations"] = np.int64(newton["krylov_iterations"])
-    g.attrs["strategy"] = str(newton["strategy"])
-    g.attrs["rounding_limited"] = bool(newton.get("rounding_limited", False))
+    attrs = {"step": np.int64(rec.step), "time": np.float64(rec.time),
+             "newton_iterations": np.int64(newton["iterations"]),
+             "krylov_iterations": np.int64(newton["krylov_iterations"]),
+             "strategy": str(newton["strategy"]),
+             "rounding_limited": np.bool_(newton.get("rounding_limited", False))}
+    for k, v in attrs.items():
+        g.attrs[k] = v
     filters = _filters(options)
-    fields = _step_fields(rec)
+    fields, data = _step_fields(rec), {}
     for k in _WRITE_ORDER:  # as before [output] existed: the same file layout
         if k in options.fields and k in fields:
-            g.create_dataset(k, data=fields[k], **(filters if fields[k].size else {}))
+            data[k] = fields[k]
         if k == "stress":  # the Newton statistics sat between stress and v
-            g.create_dataset("residuals", data=np.asarray(newton["residuals"],
-                                                          dtype=np.float64))
-            g.create_dataset("active_set_changes",
-                             data=np.asarray(newton["active_set_changes"], dtype=np.int64))
-            g.create_dataset("bisections", data=_bisection_table(bisections))
-    seal(g)
+            data["residuals"] = np.asarray(newton["residuals"], dtype=np.float64)
+            data["active_set_changes"] = np.asarray(newton["active_set_changes"],
+                                                    dtype=np.int64)
+            data["bisections"] = _bisection_table(bisections)
+    for k, v in data.items():
+        g.create_dataset(k, data=v, **(filters if k in fields and v.size else {}))
+    # The digest of the values as written (each already of its stored dtype), not read
+    # back: reading a step back cost more than writing it; every read verifies it.
+    seal(g, values={**data, **{"@" + k: v for k, v in attrs.items()}})
 
 
 def _bisection_table(bisections) -> np.ndarray:
@@ -284,6 +292,7 @@ class ResultsWriter:
         self._grids: list[tuple[str, str]] = []  # XDMF fragments per step, made once
         self._pending: StepRecord | None = None  # the last step solved, if not stored
         self._checkpoint_size = 0
+        self._synced = time.monotonic()  # the header was fsynced by _Replace
         self.solve_time_s = 0.0
         with _Replace(self.h5, copy=False) as f:
             _write_header(f, problem, x, y, gap, config_text, environment)
@@ -305,8 +314,16 @@ class ResultsWriter:
         self._grids.append(_without_fields(grids, self.options.fields))
 
     def _write_xdmf(self) -> None:
-        atomic_write_text(self.xdmf, xdmf_document([g[0] for g in self._grids],
-                                                   [g[1] for g in self._grids]))
+        # Renamed into place but not fsynced: it is remade from results.h5 on --resume,
+        # and an fsync per step cost as much as the step's own HDF5 write.
+        text = xdmf_document([g[0] for g in self._grids], [g[1] for g in self._grids])
+        fd, tmp = temp_file(self.xdmf)
+        try:
+            with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
+                fh.write(text)
+            os.replace(tmp, self.xdmf)
+        finally:
+            Path(tmp).unlink(missing_ok=True)
 
     @classmethod
     def from_result(cls, outdir, result: Result, config_text: str | None,
@@ -345,13 +362,22 @@ class ResultsWriter:
                 f.attrs["steps_completed"] = np.int64(rec.step)
                 f.attrs["solve_time_s"] = self.solve_time_s
                 f.flush()
-                os.fsync(f.id.get_vfd_handle())
+                self._sync(f)
         except OSError as exc:
             raise _write_error(exc, self.h5) from exc
         self._pending = None
         self._add_xdmf_step(rec.step, rec.time)
         self._write_xdmf()
         self._keep_checkpoint()
+
+    def _sync(self, f, always: bool = False) -> None:
+        """fsync at most once per :data:`SYNC_INTERVAL_S` (and ``always`` at the end).
+        A flushed file survives a SIGKILL without it; fsync is for a power failure, and
+        one per step cost as much as the step's write (docs/performance.md)."""
+        now = time.monotonic()
+        if always or now - self._synced >= SYNC_INTERVAL_S:
+            os.fsync(f.id.get_vfd_handle())
+            self._synced = now
 
     def _keep_checkpoint(self) -> None:
         """Copy results.h5 to the checkpoint whenever it has doubled since the last
@@ -383,7 +409,7 @@ class ResultsWriter:
             with h5py.File(self.h5, "a", locking=False) as f:
                 _write_run(f, result)
                 f.flush()
-                os.fsync(f.id.get_vfd_handle())
+                self._sync(f, always=True)
         except OSError as exc:
             raise _write_error(exc, self.h5) from exc
         self.checkpoint.unlink(missing_ok=True)
