@@ -117,7 +117,8 @@ def _step_fields(rec: StepRecord) -> dict:
     for k in ("penetration", "pressure", "traction"):
         out[k] = np.asarray(getattr(rec, k), dtype=np.float64)
     out["status"] = np.asarray(rec.status, dtype=np.int8)
-    out["stress"] = np.asarray(rec.stress, dtype=np.float64).reshape(-1, 3)
+    if rec.stress is not None:
+        out["stress"] = np.asarray(rec.stress, dtype=np.float64).reshape(-1, 3)
     if rec.v is not None:  # plane strain: the vertical displacement field
         out["v"] = np.asarray(rec.v, dtype=np.float64)
     # Views for XDMF / ParaView (derived: the bar's w depends on x only, so it is
@@ -454,12 +455,15 @@ def remove_stale_temporaries(outdir) -> list[Path]:
 
 
 def _records(result: Result):
+    def at(name, k):  # a field left out by [output] fields: nothing to write again
+        recs = result.records.get(name) or []
+        return recs[k] if len(recs) == len(result.steps) else None
+
     for k, n in enumerate(result.steps):
         yield StepRecord(step=n, time=result.times[k],
-                         **{name: result.records[name][k] for name in
+                         **{name: at(name, k) for name in
                             ("u", "w", "penetration", "pressure", "traction", "status",
-                             "stress")},
-                         v=result.records["v"][k] if result.records.get("v") else None)
+                             "stress")}, v=at("v", k))
 
 
 def _newton_at(result: Result, k: int) -> dict:
