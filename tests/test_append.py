@@ -107,7 +107,7 @@ def test_killed_twice_then_resumed_equals_an_uninterrupted_run(tmp_path):
 
 @pytest.mark.slow
 @pytest.mark.skipif(not os.environ.get("BARCONTACT_SLOW"),
-                    reason="slow (~1 min): set BARCONTACT_SLOW=1")
+                    reason="slow (~15 s): set BARCONTACT_SLOW=1")
 def test_killed_often_during_200_steps_then_resumed_equals_an_uninterrupted_run(tmp_path):
     _kill_and_resume(tmp_path, steps=200, kills=8, seed=7)
 
