@@ -191,3 +191,23 @@ def test_output_options_from_the_config(tmp_path):
     rc, _, err = run_cli("run", cfg, "-o", tmp_path / "out", "-q")
     assert rc == 0, err
     assert bc.read_result(tmp_path / "out" / "results.h5").steps == [2, 4]
+
+
+def test_resume_falls_back_to_the_checkpoint_copy(tmp_path, caplog):
+    """If results.h5 itself is unreadable (a kill during an HDF5 flush), --resume
+    continues from .results.h5.checkpoint and still ends bit for bit."""
+    def stop(rec):
+        if rec.step == 7:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_to_dir(_problem(), tmp_path / "cut", on_step=stop)
+    copy = tmp_path / "cut" / ".results.h5.checkpoint"
+    assert 1 <= len(bc.read_result(copy).steps) <= 7
+    (tmp_path / "cut" / "results.h5").write_bytes(b"\0" * 4096)  # structure destroyed
+    with caplog.at_level("WARNING"):
+        run_to_dir(_problem(), tmp_path / "cut", resume=True)
+    assert "checkpoint copy" in caplog.text and not copy.exists()
+    run_to_dir(_problem(), tmp_path / "whole")
+    a, b = (h5_numbers(tmp_path / d / "results.h5") for d in ("cut", "whole"))
+    assert a == b
