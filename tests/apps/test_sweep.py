@@ -424,6 +424,20 @@ def test_local_cluster_two_workers_equals_separate_runs(tmp_path, monkeypatch):
         assert (out / "runs" / "004" / f).exists()
 
 
+@needs_dask
+def test_a_local_cluster_leaves_the_callers_thread_variables_alone(tmp_path, monkeypatch):
+    # The nanny sets OMP_NUM_THREADS & co. to 1 in the caller's environment; a sweep run
+    # from Python must not make the caller's later subprocesses single-threaded.
+    for key in sw.THREAD_VARIABLES:
+        monkeypatch.delenv(key, raising=False)
+    monkeypatch.setenv("OMP_NUM_THREADS", "2")
+    rc, _, err = run_cli("sweep", tiny_config(tmp_path), "-o", tmp_path / "out", "-q",
+                         "--workers", "2", "--set", "contact.stiffness=10,100")
+    assert rc == 0, err
+    assert os.environ.get("OMP_NUM_THREADS") == "2"
+    assert "OPENBLAS_NUM_THREADS" not in os.environ and "MKL_NUM_THREADS" not in os.environ
+
+
 def kill_worker_on_run_002(items, *args):
     """A sweep task that kills its worker process when it gets run 002."""
     from barcontact.apps.sweep.engines import solve_chunk

@@ -20,7 +20,8 @@ Modules:
 from __future__ import annotations
 
 from ...config import CONFIG_KEYS, check_key, parse_set, parse_value, split_values, to_toml
-from .engines import (DASK_HINT, DEFAULT_CHUNK, DaskEngine, SerialEngine, group_key,
+from .engines import (DASK_HINT, DEFAULT_CHUNK, THREAD_VARIABLES, DaskEngine, SerialEngine,
+                      group_key,
                       import_distributed, make_chunks, problem_diff, solve_chunk, solve_runs)
 from .errors import SweepError
 from .figures import plot_sweep
@@ -35,7 +36,7 @@ from .table import (METRIC_COLUMNS, SweepTable, contact_weights, failed_metrics,
 toml_text = to_toml
 
 __all__ = [
-    "CONFIG_KEYS", "DASK_HINT", "DEFAULT_CHUNK", "MAX_RUNS", "METRIC_COLUMNS",
+    "CONFIG_KEYS", "DASK_HINT", "DEFAULT_CHUNK", "THREAD_VARIABLES", "MAX_RUNS", "METRIC_COLUMNS",
     "DaskEngine", "SerialEngine", "SweepError", "SweepInterrupted", "SweepOutcome",
     "SweepPlan", "SweepProgress", "SweepRun", "SweepTable",
     "build_runs", "check_key", "check_size", "check_swept_values", "contact_weights",

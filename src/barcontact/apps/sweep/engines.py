@@ -3,8 +3,10 @@ tasks on a ``dask.distributed`` cluster."""
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import math
+import os
 import traceback
 import uuid
 from pathlib import Path
@@ -231,6 +233,26 @@ class SerialEngine:
         """Nothing to release."""
 
 
+#: Thread-count variables that dask.distributed's nanny sets in the calling process's
+#: environment for its single-threaded workers (``distributed.nanny.pre-spawn-environ``).
+THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
+
+
+@contextlib.contextmanager
+def keep_thread_environment():
+    """Leave the caller's thread-count variables as they were: a sweep run from Python
+    must not make every later subprocess of the caller single-threaded."""
+    saved = {k: os.environ.get(k) for k in THREAD_VARIABLES}
+    try:
+        yield
+    finally:
+        for key, value in saved.items():
+            if value is None:
+                os.environ.pop(key, None)
+            else:
+                os.environ[key] = value
+
+
 class DaskEngine:
     """A dask.distributed Client on a LocalCluster or an existing cluster.
 
@@ -264,12 +286,13 @@ class DaskEngine:
         # back unless told that they see OUTDIR (--shared-output).
         self.writes_files = scheduler is None or shared_output
         if scheduler is None:
-            self.cluster = distributed.LocalCluster(
-                n_workers=workers, processes=True, threads_per_worker=1,
-                dashboard_address=None, silence_logs=level,
-                # no dashboard; its HTTP server on a free port, not a busy :8787
-                scheduler_kwargs={"dashboard_address": ":0"})
-            self.client = distributed.Client(self.cluster)
+            with keep_thread_environment():
+                self.cluster = distributed.LocalCluster(
+                    n_workers=workers, processes=True, threads_per_worker=1,
+                    dashboard_address=None, silence_logs=level,
+                    # no dashboard; its HTTP server on a free port, not a busy :8787
+                    scheduler_kwargs={"dashboard_address": ":0"})
+                self.client = distributed.Client(self.cluster)
             self.n_workers = workers
         else:
             self.client = self._connect(scheduler, timeout)
@@ -309,8 +332,9 @@ class DaskEngine:
 
     def close(self) -> None:
         """Close the client, and the LocalCluster if this engine started one."""
-        try:
-            self.client.close()
-        finally:
-            if self.cluster is not None:
-                self.cluster.close()
+        with keep_thread_environment():
+            try:
+                self.client.close()
+            finally:
+                if self.cluster is not None:
+                    self.cluster.close()
