@@ -158,10 +158,9 @@ def test_three_equal_x_in_toml_are_refused():
 
 
 def test_bad_table_from_python_raises_the_config_message():
-    p = bc.Problem(obstacle=bc.Obstacle(kind="table", x=(0.0, 0.7, 0.5, 1.0), y=(0, 0, 0, 0)),
-                   mesh=bc.Mesh(4, 2))
-    with pytest.raises(ConfigError, match=r"^obstacle\.x: expected"):
-        bc.solve(p)
+    with pytest.raises(ConfigError, match=r"^obstacle\.x: expected"):  # raised when built
+        bc.solve(bc.Problem(obstacle=bc.Obstacle(kind="table", x=(0.0, 0.7, 0.5, 1.0),
+                                                 y=(0, 0, 0, 0)), mesh=bc.Mesh(4, 2)))
 
 
 def test_a_step_problem_solves():

@@ -18,17 +18,21 @@ from typing import Callable
 
 import numpy as np
 
-#: The normal-compliance laws of docs/model.md.
-CONTACT_LAWS = ("distributed", "nodal", "signorini")
-#: The foundation shapes.
-OBSTACLE_KINDS = ("planar", "circular", "table")
-#: The mechanical models: the paper's bar, or full plane strain (docs/model-validity.md).
-MODEL_KINDS = ("bar", "plane-strain")
-#: The values of ``solver.linear``; what each selects is the table
-#: ``solvers.linalg.LINEAR_OPTIONS``.
-LINEAR_SOLVERS = ("direct", "cgs-ilu", "plain")
-#: The end supports of the bar (docs/model.md, "Boundary conditions").
-SUPPORT_KINDS = ("clamped", "simple", "free")
+from . import schema
+# The accepted values of the choice keys, defined with the schema (re-exported here).
+from .schema import (CONTACT_LAWS, LINEAR_SOLVERS, MODEL_KINDS, OBSTACLE_KINDS,  # noqa: F401
+                     SUPPORT_KINDS, ConfigError)
+
+
+def _validate(obj, section: str) -> None:
+    """Check the fields of a section dataclass against the schema, as the keys of
+    ``[section]`` in a config are, and store their clean values (numpy arrays become
+    tuples of floats, so the frozen dataclass stays hashable).  Raises ConfigError."""
+    fields = [f for f in dataclasses.fields(obj) if f.name in schema.SCHEMA[section]]
+    values = {f.name: getattr(obj, f.name) for f in fields}
+    defaults = {f.name: f.default for f in fields}
+    for name, value in schema.check_fields(section, values, defaults).items():
+        object.__setattr__(obj, name, value)
 
 
 @dataclass(frozen=True)
@@ -41,6 +45,9 @@ class Geometry:
     length: float = 1.0
     half_thickness: float = 0.05
 
+    def __post_init__(self):
+        _validate(self, "geometry")
+
 
 @dataclass(frozen=True)
 class Material:
@@ -51,6 +58,9 @@ class Material:
 
     young: float = 1000.0
     poisson: float = 0.3
+
+    def __post_init__(self):
+        _validate(self, "material")
 
     @property
     def lame_lambda(self) -> float:
@@ -86,6 +96,10 @@ class MeshSize:
     nx: int = 128
     ny: int = 24
 
+    def __post_init__(self):
+        _validate(self, "mesh")
+        schema.check_mesh_cells(self.nx, self.ny)
+
 
 #: The former name of :class:`MeshSize`, kept for existing code: ``Mesh(16, 2)`` is
 #: ``MeshSize(16, 2)``.
@@ -120,6 +134,14 @@ class Load:
     horizontal_history: str | tuple[tuple[float, float], ...] | None = None
     profile: tuple[tuple[float, float], ...] = ()
 
+    def __post_init__(self):
+        _validate(self, "load")
+        for name in ("body_x", "body_y"):
+            f = getattr(self, name)
+            if f is not None and not callable(f):
+                raise ConfigError(f"load.{name}: expected a callable b(x, y) or None, "
+                                  f"got {schema._show(f)}")
+
     def factor(self, t: np.ndarray | float, final_time: float, history=None) -> np.ndarray:
         """The load factor (dimensionless) at time(s) t (s) of ``history`` (default:
         ``self.history``)."""
@@ -150,6 +172,12 @@ class Obstacle:
     x: tuple[float, ...] = ()
     y: tuple[float, ...] = ()
 
+    def __post_init__(self):
+        _validate(self, "obstacle")
+        if self.kind == "table":  # whether x covers the bar is Problem's check
+            schema.check_table_sizes(self.x, self.y)
+            schema.check_table("obstacle.x", self.x)
+
 
 @dataclass(frozen=True)
 class Contact:
@@ -165,12 +193,18 @@ class Contact:
     stiffness: float = 100.0
     law: str = "distributed"
 
+    def __post_init__(self):
+        _validate(self, "contact")
+
 
 @dataclass(frozen=True)
 class Friction:
     """Coulomb friction |ξ| ≤ μ p; coefficient: μ ≥ 0 (dimensionless)."""
 
     coefficient: float = 0.4
+
+    def __post_init__(self):
+        _validate(self, "friction")
 
 
 @dataclass(frozen=True)
@@ -179,6 +213,9 @@ class TimeGrid:
 
     final: float = 1.1
     steps: int = 11
+
+    def __post_init__(self):
+        _validate(self, "time")
 
     @property
     def times(self) -> np.ndarray:
@@ -206,6 +243,9 @@ class SolverOptions:
     augmentation: float = 0.1
     bisection_depth: int = 6
 
+    def __post_init__(self):
+        _validate(self, "solver")
+
 
 @dataclass(frozen=True)
 class Model:
@@ -214,6 +254,9 @@ class Model:
 
     kind: str = "bar"
 
+    def __post_init__(self):
+        _validate(self, "model")
+
 
 @dataclass(frozen=True)
 class Supports:
@@ -221,11 +264,15 @@ class Supports:
 
     ``"clamped"``: u on the whole end section and w fixed (paper (2.3)); ``"simple"``: w
     fixed, u free; ``"free"``: nothing fixed.  A combination that leaves a rigid-body mode
-    is refused by ``rigid_modes`` (config.py, stepping.py).
+    (:meth:`rigid_modes`) is refused with a ConfigError by the Problem that holds it (the
+    grid of such supports can still be built, to study its zero-energy modes).
     """
 
     left: str = "clamped"
     right: str = "free"
+
+    def __post_init__(self):
+        _validate(self, "supports")
 
     def rigid_modes(self) -> tuple[str, ...]:
         """The zero-energy modes these supports leave free (empty when none).
@@ -248,7 +295,15 @@ class Supports:
 
 @dataclass(frozen=True)
 class Problem:
-    """One complete problem: the data of paper §5 by default."""
+    """One complete problem: the data of paper §5 by default.
+
+    Every section checks its own values when it is built, with the schema and the
+    messages of a TOML config (``bc.Material(poisson=0.5)`` raises the ConfigError
+    ``material.poisson: expected a finite number in (-1, 0.5) ...``); the Problem adds the
+    checks that span sections or need the whole problem: every section is of its class, a
+    table obstacle covers the bar [0, L], and the supports leave no rigid-body mode
+    (docs/api.md, "Validation").
+    """
 
     geometry: Geometry = field(default_factory=Geometry)
     material: Material = field(default_factory=Material)
@@ -261,6 +316,16 @@ class Problem:
     solver: SolverOptions = field(default_factory=SolverOptions)
     model: Model = field(default_factory=Model)
     supports: Supports = field(default_factory=Supports)
+
+    def __post_init__(self):
+        for f in dataclasses.fields(self):
+            value, cls = getattr(self, f.name), _SECTION_CLASSES[f.name]
+            if not isinstance(value, cls):
+                raise ConfigError(f"{f.name}: expected a {cls.__name__}, got "
+                                  f"{schema._show(value)}")
+        if self.obstacle.kind == "table":
+            schema.check_table("obstacle.x", self.obstacle.x, self.geometry.length)
+        schema.check_supports(self.supports)
 
     def replace(self, **sections) -> "Problem":
         """A copy with whole sections replaced, e.g. ``p.replace(contact=Contact(1e3))``."""
@@ -288,12 +353,51 @@ class Problem:
         return out
 
     def with_values(self, **dotted) -> "Problem":
-        """A copy with single fields replaced by dotted names, e.g.
-        ``p.with_values(**{"contact.stiffness": 1e3, "friction.coefficient": 0.0})``."""
+        """A copy with single fields replaced by dotted names.
+
+        Parameters
+        ----------
+        **dotted
+            ``"section.key"`` -> value, in the units of docs/config.md, e.g.
+            ``p.with_values(**{"contact.stiffness": 1e3, "friction.coefficient": 0.0})``.
+
+        Returns
+        -------
+        Problem
+            The copy, checked as a config with these values is.
+
+        Raises
+        ------
+        ConfigError
+            For an unknown section or key (naming the nearest valid one, as a config
+            does) and for a value the schema refuses.
+        """
         sections: dict[str, dict] = {}
         for key, value in dotted.items():
-            section, _, name = key.partition(".")
+            section, name = _split_dotted(self, key)
             sections.setdefault(section, {})[name] = value
         return self.replace(
             **{s: dataclasses.replace(getattr(self, s), **v) for s, v in sections.items()}
         )
+
+
+_SECTION_CLASSES = {"geometry": Geometry, "material": Material, "mesh": MeshSize, "load": Load,
+                    "obstacle": Obstacle, "contact": Contact, "friction": Friction,
+                    "time": TimeGrid, "solver": SolverOptions, "model": Model,
+                    "supports": Supports}
+
+
+def _split_dotted(problem: Problem, key: str) -> tuple[str, str]:
+    """``"section.key"`` as (section, field name) of ``problem``; ConfigError otherwise."""
+    section, dot, name = key.partition(".")
+    if section not in _SECTION_CLASSES:
+        raise schema.unknown_section(section, shown=key)
+    if not dot:
+        raise ConfigError(f"{section}: expected a dotted name {section}.KEY; accepted keys: "
+                          f"{', '.join(schema.SCHEMA[section])}")
+    if name not in {f.name for f in dataclasses.fields(getattr(problem, section))}:
+        if name in schema.SCHEMA[section]:  # obstacle.file: read by config, not stored
+            raise ConfigError(f"{section}.{name}: read by load_config only; build the "
+                              f"table with barcontact.contact.obstacles.from_file")
+        raise schema.unknown_key(section, name)
+    return section, name

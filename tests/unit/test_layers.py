@@ -1,9 +1,10 @@
 """The package's layers import only downward, and nothing inside it imports its root.
 
 The rule (docs/architecture.md), from the top: cli -> apps -> io, plotting -> stepping,
-many -> results -> solvers -> contact -> fem -> config -> problem. A module may import
-its own layer and the layers below it. The scan reads every ``import`` statement in the
-source, inside functions too, so a deferred import cannot hide an upward edge.
+many -> results -> solvers -> contact -> fem -> config, overrides -> problem -> schema. A
+module may import its own layer and the layers below it. The scan reads every ``import``
+statement in the source, inside functions too, so a deferred import cannot hide an upward
+edge.
 """
 
 from __future__ import annotations
@@ -20,8 +21,9 @@ SRC = Path(barcontact.__file__).parent
 #: Layer of each top-level part of the package, lowest first. ``barcontact`` (the façade)
 #: and ``__main__`` sit above everything and are never imported from inside.
 LAYERS = [
-    ("_version", "problem"),
-    ("config",),
+    ("_version", "schema"),
+    ("problem",),
+    ("config", "overrides"),
     ("fem",),
     ("contact",),
     ("solvers",),

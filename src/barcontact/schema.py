@@ -1,0 +1,531 @@
+"""The configuration schema: every key, its check and its one-line message.
+
+This is the one source of validation.  ``config.py`` checks a TOML file against it, and
+the dataclasses of ``problem.py`` check the values they are built with against it in
+``__post_init__``, so ``bc.Material(poisson=0.5)`` and ``poisson = 0.5`` in a config fail
+with the same :class:`ConfigError`, naming ``material.poisson``.  The module sits below
+``problem.py`` and imports nothing of the package.  Every key, its default, unit and
+accepted range: docs/config.md.
+
+>>> from barcontact.schema import check_value
+>>> check_value("material", "poisson", 0.25)
+0.25
+>>> check_value("material", "poisson", 0.5)
+Traceback (most recent call last):
+...
+barcontact.config.ConfigError: material.poisson: expected a finite number in (-1, 0.5) ...
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+import numbers
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+#: The normal-compliance laws of docs/model.md.
+CONTACT_LAWS = ("distributed", "nodal", "signorini")
+#: The foundation shapes.
+OBSTACLE_KINDS = ("planar", "circular", "table")
+#: The mechanical models: the paper's bar, or full plane strain (docs/model-validity.md).
+MODEL_KINDS = ("bar", "plane-strain")
+#: The values of ``solver.linear``; what each selects is the table
+#: ``solvers.linalg.LINEAR_OPTIONS``.
+LINEAR_SOLVERS = ("direct", "cgs-ilu", "plain")
+#: The end supports of the bar (docs/model.md, "Boundary conditions").
+SUPPORT_KINDS = ("clamped", "simple", "free")
+
+
+class ConfigError(ValueError):
+    """A configuration value is missing, unknown, of the wrong type or out of range.
+
+    The message is one line that names the key (``section.key``) and what is accepted.
+    """
+
+
+# Defined here, below problem.py, so that the dataclasses can raise it; its documented
+# name (in messages, tracebacks and pickles) stays barcontact.config.ConfigError.
+ConfigError.__module__ = "barcontact.config"
+
+
+@dataclass(frozen=True)
+class Field:
+    """One key: a checker that returns the clean value or raises ConfigError."""
+
+    check: Callable[[str, Any], Any]
+    accepted: str
+
+
+def shorten(text: str, limit: int = 40) -> str:
+    """text cut to its first ``limit`` characters and "…", so that a 10,000-character key
+    or file name cannot flood the one-line error message."""
+    text = str(text)
+    return text if len(text) <= limit else text[:limit] + "…"
+
+
+def shorten_path(path: str | Path, limit: int = 100) -> str:
+    """A path for an error message: whole up to ``limit`` characters, else its first and
+    last 40 (the file name is at the end)."""
+    text = str(path)
+    return text if len(text) <= limit else text[:40] + "…" + text[-40:]
+
+
+def _show(value: Any, limit: int = 60) -> str:
+    """repr(value) on one line, shortened to about ``limit`` characters."""
+    text = " ".join(repr(value).split())
+    return text if len(text) <= limit else text[: limit - 4] + " ..."
+
+
+def _plain(v: Any) -> Any:
+    """A numpy array as nested lists of Python scalars, anything else as it is: arrays are
+    accepted wherever the schema takes a list."""
+    return v.tolist() if isinstance(v, np.ndarray) else v
+
+
+def _fail(key: str, accepted: str, value: Any) -> None:
+    raise ConfigError(f"{key}: expected {accepted}, got {_show(value)}")
+
+
+def _finite_float(v) -> float | None:
+    """v as a finite float, or None if it is not a finite real number (bools excluded;
+    numpy scalars such as np.float32 and np.int64 are real numbers)."""
+    if isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Real):
+        return None
+    try:
+        f = float(v)
+    except OverflowError:  # an integer too large for a double
+        return None
+    return f if math.isfinite(f) else None
+
+
+#: Every non-zero number of a config lies within these magnitudes: wide enough for any
+#: unit system (steel in Pa, a stiff penalty of 1e12), narrow enough that the products,
+#: quotients and squares the solver forms from a few of them (E·h/a, r², residual norms)
+#: stay finite and normal in double precision instead of overflowing to inf.
+MIN_MAGNITUDE, MAX_MAGNITUDE = 1e-30, 1e30
+
+
+def _number(lo=None, hi=None, lo_open=True, hi_open=True) -> Field:
+    """A float key within [lo, hi] (open or closed ends) whose magnitude, unless it is 0,
+    lies in [MIN_MAGNITUDE, MAX_MAGNITUDE]."""
+    parts = []
+    if lo is not None and hi is not None:
+        parts.append(f"in {'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}")
+    elif lo is not None:
+        parts.append(f"{'>' if lo_open else '>='} {lo:g}")
+    elif hi is not None:
+        parts.append(f"{'<' if hi_open else '<='} {hi:g}")
+    zero_ok = (lo is None or lo < 0 or (lo == 0 and not lo_open)) and \
+        (hi is None or hi > 0 or (hi == 0 and not hi_open))
+    accepted = ("a finite number" + (f" {parts[0]}" if parts else "")
+                + f" of magnitude in [{MIN_MAGNITUDE:g}, {MAX_MAGNITUDE:g}]"
+                + (" or 0" if zero_ok else ""))
+
+    def check(key, v):
+        f = _finite_float(v)
+        if f is None:
+            _fail(key, accepted, v)
+        v = f
+        if lo is not None and (v < lo or (lo_open and v == lo)):
+            _fail(key, accepted, v)
+        if hi is not None and (v > hi or (hi_open and v == hi)):
+            _fail(key, accepted, v)
+        if v != 0.0 and not MIN_MAGNITUDE <= abs(v) <= MAX_MAGNITUDE:
+            _fail(key, accepted, v)
+        return v
+
+    return Field(check, accepted)
+
+
+def _integer(lo: int, hi: int | None = None) -> Field:
+    accepted = f"an integer >= {lo}" + ("" if hi is None else f" and <= {hi}")
+
+    def check(key, v):
+        if isinstance(v, (bool, np.bool_)) or not isinstance(v, numbers.Integral) or v < lo \
+                or (hi is not None and v > hi):
+            _fail(key, accepted, v)
+        return int(v)
+
+    return Field(check, accepted)
+
+
+def _choice(options) -> Field:
+    accepted = "one of " + ", ".join(f'"{o}"' for o in options)
+
+    def check(key, v):
+        if not isinstance(v, str) or v not in options:
+            _fail(key, accepted, v)
+        return str(v)
+
+    return Field(check, accepted)
+
+
+def _point() -> Field:
+    accepted = "a pair of finite numbers [x, y]"
+    num = _number()
+
+    def check(key, v):
+        v = _plain(v)
+        if not isinstance(v, (list, tuple)) or len(v) != 2:
+            _fail(key, accepted, v)
+        return tuple(num.check(key, c) for c in v)
+
+    return Field(check, accepted)
+
+
+def _number_list() -> Field:
+    accepted = "a list of at least 2 finite numbers"
+    num = _number()
+
+    def check(key, v):
+        v = _plain(v)
+        if not isinstance(v, (list, tuple)) or len(v) < 2:
+            _fail(key, accepted, v)
+        return tuple(num.check(f"{key}[{k}]", c) for k, c in enumerate(v))
+
+    return Field(check, accepted)
+
+
+def _history() -> Field:
+    accepted = '"ramp", "constant", or a list of [t, factor] pairs with t strictly increasing'
+    num = _number()
+
+    def check(key, v):
+        if isinstance(v, str) and v in ("ramp", "constant"):
+            return v
+        v = _plain(v)
+        if not isinstance(v, (list, tuple)) or len(v) < 1:
+            _fail(key, accepted, v)
+        pts = []
+        for k, pair in enumerate(v):
+            pair = _plain(pair)
+            if not isinstance(pair, (list, tuple)) or len(pair) != 2:
+                _fail(f"{key}[{k}]", "a pair [t, factor]", pair)
+            pts.append(tuple(num.check(f"{key}[{k}]", c) for c in pair))
+        ts = [p[0] for p in pts]
+        if any(b <= a for a, b in zip(ts, ts[1:])):
+            _fail(key, accepted + " (t is not strictly increasing)", v)
+        return tuple(pts)
+
+    return Field(check, accepted)
+
+
+def _profile() -> Field:
+    accepted = "a list of at least one [x, factor] pair with x strictly increasing"
+    num = _number()
+
+    def check(key, v):
+        v = _plain(v)
+        if not isinstance(v, (list, tuple)) or len(v) < 1:
+            _fail(key, accepted, v)
+        pts = []
+        for k, pair in enumerate(v):
+            pair = _plain(pair)
+            if not isinstance(pair, (list, tuple)) or len(pair) != 2:
+                _fail(f"{key}[{k}]", "a pair [x, factor]", pair)
+            pts.append(tuple(num.check(f"{key}[{k}]", c) for c in pair))
+        xs = [p[0] for p in pts]
+        if any(b <= a for a, b in zip(xs, xs[1:])):
+            _fail(key, accepted + " (x is not strictly increasing)", v)
+        return tuple(pts)
+
+    return Field(check, accepted)
+
+
+def _file_name() -> Field:
+    accepted = "a file name (a non-empty string)"
+
+    def check(key, v):
+        if not isinstance(v, str) or not v.strip() or "\0" in v:
+            _fail(key, accepted, v)
+        return v
+
+    return Field(check, accepted)
+
+
+#: section → key → (Field, default); a default of REQUIRED must be given by the user.
+REQUIRED = object()
+#: Upper bounds that keep a typo (nx = 1280000) from exhausting memory instead of failing.
+MAX_CELLS = 10**6       # nx·ny, and nx and ny each
+MAX_STEPS = 10**6
+#: Each level of bisection doubles the sub-steps a failing step may take (2^20 ~ 10^6;
+#: the run also stops after stepping.MAX_SUBSTEPS sub-step solves).
+MAX_BISECTION_DEPTH = 20
+SCHEMA: dict[str, dict[str, tuple[Field, Any]]] = {
+    "geometry": {"length": (_number(lo=0), 1.0), "half_thickness": (_number(lo=0), 0.05)},
+    "material": {"young": (_number(lo=0), 1000.0), "poisson": (_number(-1.0, 0.5), 0.3)},
+    "mesh": {"nx": (_integer(1, MAX_CELLS), 128), "ny": (_integer(1, MAX_CELLS), 24)},
+    "load": {
+        "vertical": (_number(), -20.0),
+        "horizontal": (_number(), 0.0),
+        "history": (_history(), "ramp"),
+        "vertical_history": (_history(), None),
+        "horizontal_history": (_history(), None),
+        "profile": (_profile(), ()),
+    },
+    "obstacle": {
+        "kind": (_choice(OBSTACLE_KINDS), "planar"),
+        "level": (_number(), -0.1),
+        "center": (_point(), REQUIRED),
+        "radius": (_number(lo=0), REQUIRED),
+        "x": (_number_list(), REQUIRED),
+        "y": (_number_list(), REQUIRED),
+        "file": (_file_name(), None),
+    },
+    "contact": {
+        "stiffness": (_number(lo=0, lo_open=False), 100.0),
+        "law": (_choice(CONTACT_LAWS), "distributed"),
+    },
+    "friction": {"coefficient": (_number(lo=0, lo_open=False), 0.4)},
+    "time": {"final": (_number(lo=0), 1.1), "steps": (_integer(1, MAX_STEPS), 11)},
+    "solver": {
+        "linear": (_choice(LINEAR_SOLVERS), "direct"),
+        "tolerance": (_number(0.0, 1.0), 1e-10),
+        "max_iterations": (_integer(1), 200),
+        "augmentation": (_number(lo=0), 0.1),
+        "bisection_depth": (_integer(0, MAX_BISECTION_DEPTH), 6),
+    },
+    "model": {"kind": (_choice(MODEL_KINDS), "bar")},
+    "supports": {"left": (_choice(SUPPORT_KINDS), "clamped"),
+                 "right": (_choice(SUPPORT_KINDS), "free")},
+}
+#: Which obstacle keys each kind uses.
+OBSTACLE_KEYS = {"planar": ("level",), "circular": ("center", "radius"),
+                 "table": ("x", "y", "file")}
+TABLE_ORDER = "x strictly increasing except for steps (at most two equal x in a row)"
+
+
+def check_table(key: str, xs, length: float | None = None) -> None:
+    """Raise ConfigError, naming ``key``, unless the obstacle table abscissae ``xs`` (m)
+    are non-decreasing with at most two equal values in a row (a step) and, when
+    ``length`` (m) is given, cover [0, length]."""
+    x = np.asarray(xs, dtype=float)
+    d = np.diff(x)
+    flat = d == 0
+    triple = flat[:-1] & flat[1:]
+    if np.any(d < 0):
+        raise ConfigError(f"{key}: expected {TABLE_ORDER}, got {_show(list(xs))} (x "
+                          f"decreases after x = {x[:-1][np.argmax(d < 0)]:g})")
+    if np.any(triple):
+        raise ConfigError(f"{key}: expected {TABLE_ORDER}; more than two equal x at "
+                          f"x = {x[1:-1][np.argmax(triple)]:g}")
+    if length is not None and (x[0] > 0.0 or x[-1] < length):
+        raise ConfigError(f"{key}: expected values covering [0, {length:g}] (the bar), got "
+                          f"[{x[0]:g}, {x[-1]:g}]")
+
+
+
+def _suggest(name: str, options) -> str:
+    near = difflib.get_close_matches(str(name), [str(o) for o in options], n=1, cutoff=0.5)
+    return f"; did you mean {near[0]!r}?" if near else ""
+
+
+def _suggest_key(sec: str | None, key: str) -> str:
+    """The nearest valid key: in section ``sec`` first, then ``section.key`` elsewhere
+    (a key put in the wrong table, or at the top level)."""
+    if sec is not None:
+        near = _suggest(key, SCHEMA[sec])
+        if near:
+            return near
+    dotted = [f"{s}.{k}" for s, fields in SCHEMA.items() for k in fields if s != sec]
+    exact = [d for d in dotted if d.split(".", 1)[1] == key]
+    if exact:
+        return f"; did you mean {exact[0]!r}?"
+    near = difflib.get_close_matches(str(key), [d.split(".", 1)[1] for d in dotted], n=1,
+                                     cutoff=0.75)
+    if near:
+        return f"; did you mean {[d for d in dotted if d.endswith('.' + near[0])][0]!r}?"
+    return ""
+
+
+def _name(key) -> str:
+    """A key as it can be printed on one line."""
+    text = str(key)
+    return shorten(text if text.isprintable() and text.strip() == text and text
+                   else repr(text))
+
+
+
+def check_supports(supports: Supports) -> None:
+    """Refuse end supports that leave a rigid-body mode (K singular): ConfigError naming
+    the free modes."""
+    modes = supports.rigid_modes()
+    if modes:
+        raise ConfigError(f'supports: left = "{supports.left}", right = "{supports.right}" '
+                          f'leaves {" and ".join(modes)} free; clamp one end')
+
+
+
+# --------------------------------------------- the checks config.py and problem.py share
+def check_value(sec: str, key: str, value: Any) -> Any:
+    """One value checked against the schema.
+
+    Parameters
+    ----------
+    sec, key : str
+        The section and key, e.g. ``"material"``, ``"poisson"``.
+    value
+        The value, in the unit of the key (docs/config.md); a numpy array is taken
+        wherever a list is, a numpy scalar wherever a number is.
+
+    Returns
+    -------
+    The clean value: a float, int or str, or nested tuples of floats.
+
+    Raises
+    ------
+    ConfigError
+        ``sec.key: expected <accepted>, got <value>``.
+    """
+    return SCHEMA[sec][key][0].check(f"{sec}.{key}", value)
+
+
+def unknown_section(name: str, shown: str | None = None) -> ConfigError:
+    """The error for a section that does not exist, with the nearest valid name.
+
+    Parameters
+    ----------
+    name : str
+        The section as given (a top-level key of a config).
+    shown : str, optional
+        What to name in the message instead of ``name`` (the whole dotted key given to
+        ``Problem.with_values``).
+
+    Returns
+    -------
+    ConfigError
+        ``name: unknown section; accepted: geometry, ...; did you mean 'friction'?``
+    """
+    hint = _suggest(name, SCHEMA) or _suggest_key(None, name)
+    return ConfigError(f"{_name(name if shown is None else shown)}: unknown section; "
+                       f"accepted: {', '.join(SCHEMA)}{hint}")
+
+
+def unknown_key(sec: str, key: str) -> ConfigError:
+    """The error for a key that section ``sec`` does not have, with the nearest key.
+
+    Returns
+    -------
+    ConfigError
+        ``sec.key: unknown key; accepted: ...; did you mean ...?``
+    """
+    return ConfigError(f"{sec}.{_name(key)}: unknown key; accepted: {', '.join(SCHEMA[sec])}"
+                       f"{_suggest_key(sec, key)}")
+
+
+def obstacle_keys(kind: str) -> set[str]:
+    """The obstacle keys that ``kind`` uses, ``kind`` itself included."""
+    return {"kind", *OBSTACLE_KEYS[kind]}
+
+
+def unused_by_kind(kind: str, key: str) -> ConfigError:
+    """The error for an obstacle key that ``kind`` does not use, naming the kind that does.
+
+    Returns
+    -------
+    ConfigError
+        ``obstacle.radius: not used by kind = "planar"; accepted: ...; did you mean kind
+        = "circular"?``
+    """
+    owner = [k for k, keys in OBSTACLE_KEYS.items() if key in keys]
+    hint = f"; did you mean kind = \"{owner[0]}\"?" if owner else ""
+    return ConfigError(f"obstacle.{_name(key)}: not used by kind = \"{kind}\"; accepted: "
+                       f"{', '.join(sorted(obstacle_keys(kind)))}{hint}")
+
+
+def missing(sec: str, key: str, kind: str, given) -> ConfigError:
+    """The error for a key that ``kind`` requires and that was not given.
+
+    Parameters
+    ----------
+    given : iterable of str
+        The keys of the section that were given (one may be the misspelt ``key``).
+
+    Returns
+    -------
+    ConfigError
+        ``sec.key: missing; required with kind = "...", expected <accepted>``.
+    """
+    fld = SCHEMA[sec][key][0]
+    return ConfigError(f"{sec}.{key}: missing; required with kind = \"{kind}\", "
+                       f"expected {fld.accepted}{_suggest(key, [k for k in given if k != key])}")
+
+
+def check_mesh_cells(nx: int, ny: int) -> None:
+    """Refuse a mesh of more than ``MAX_CELLS`` cells (ConfigError naming ``mesh``)."""
+    if nx * ny > MAX_CELLS:
+        raise ConfigError(f"mesh: expected nx * ny <= {MAX_CELLS} cells, got "
+                          f"{nx} * {ny} = {nx * ny}")
+
+
+def check_table_sizes(xs, ys) -> None:
+    """Refuse an obstacle table whose ``y`` has not one value per ``x`` (ConfigError)."""
+    if len(xs) != len(ys):
+        raise ConfigError(f"obstacle.y: expected as many values as obstacle.x ({len(xs)}), "
+                          f"got {len(ys)}")
+
+
+def _frozen(v: Any) -> Any:
+    """Lists and arrays as nested tuples, to compare a value with a tuple default."""
+    v = _plain(v)
+    return tuple(_frozen(x) for x in v) if isinstance(v, (list, tuple)) else v
+
+
+def _is_default(value: Any, default: Any) -> bool:
+    try:
+        return bool(_frozen(value) == default)
+    except (TypeError, ValueError):  # a value that does not compare to a bool
+        return False
+
+
+def check_fields(sec: str, values: dict[str, Any], defaults: dict[str, Any]) -> dict[str, Any]:
+    """The fields of one section's dataclass, checked as a config's keys are.
+
+    Parameters
+    ----------
+    sec : str
+        The section (``"material"``, ``"mesh"``, ...).
+    values : dict
+        Field name -> value, for the fields that are keys of the schema.
+    defaults : dict
+        Field name -> the dataclass default.  A field whose default means "not given"
+        (None, or an empty tuple) keeps it; an obstacle field that the kind does not use
+        may keep its default and is refused otherwise, as in a config.
+
+    Returns
+    -------
+    dict
+        Field name -> clean value (floats, ints, str, tuples; numpy arrays converted).
+
+    Raises
+    ------
+    ConfigError
+        The message a config with these values gets, naming ``sec.key``.
+    """
+    out = dict(values)
+    used = set(values)
+    if sec == "obstacle":
+        out["kind"] = check_value(sec, "kind", values["kind"])
+        used = obstacle_keys(out["kind"])
+    given = [k for k in values if not _is_default(values[k], defaults[k])]
+    for key, value in values.items():
+        schema_default = SCHEMA[sec][key][1]
+        if key == "kind" and sec == "obstacle":
+            continue
+        if key not in used:
+            if key in given:
+                raise unused_by_kind(out["kind"], key)
+            out[key] = defaults[key]
+        elif value is None and schema_default is None:
+            continue
+        elif defaults[key] == () and _is_default(value, ()):
+            if schema_default is REQUIRED:
+                raise missing(sec, key, out["kind"], given)
+            out[key] = ()
+        else:
+            out[key] = check_value(sec, key, value)
+    return out
