@@ -1,13 +1,16 @@
 """barcontact: quasistatic frictional contact of a linear elastic 2D bar (Sofonea-Shillor
 model) with a deformable foundation, after Barboteu, Djehaf, Shillor and Sofonea (2017).
 
-The package root is the façade: :class:`Problem` and its sections, :func:`solve`,
+The package root is the façade: :class:`Problem` and its sections (each checks its
+values as a config's keys are checked, raising :class:`ConfigError`), :func:`solve`,
 :func:`solve_many`, :func:`read_result`, :func:`write_result` and :func:`load_config`
 (docs/api.md).  Behind it, from the bottom layer up (docs/architecture.md):
 
 ========================  ==============================================================
-``problem``               frozen dataclasses of one problem, SI units; ``Problem.diff``
-``config``                TOML <-> Problem: the schema, its checks and messages
+``schema``                every config key: its check and one-line message
+``problem``               frozen dataclasses of one problem, SI units, checked by the
+                          schema when built; ``Problem.diff``
+``config``, ``overrides`` TOML <-> Problem; ``--set`` values and ``to_toml``
 ``fem``                   the grid and its DOF maps, the element, assembly, plane strain
 ``contact``               normal-compliance laws, Coulomb projection and status rule,
                           obstacles, the KKT/Coulomb residuals of a result
@@ -29,6 +32,8 @@ True
 >>> result = bc.solve(problem)            # bc.load_config("case.toml") reads a file instead
 >>> result.converged, len(result.steps), result.w.shape
 (True, 11, (11, 17))
+>>> result
+Result(steps 11/11, converged, nx=16, ny=2, max_penetration=0.222 m)
 >>> result.summary()["max_penetration"] > 0
 True
 >>> runs = bc.solve_many(problem, [{"contact.stiffness": s} for s in (10.0, 1e3)])
@@ -45,8 +50,8 @@ True
 from __future__ import annotations
 
 from .config import ConfigError, load_config, parse_config
-from .problem import (Contact, Friction, Geometry, Load, Material, Mesh, MeshSize, Obstacle,
-                      Problem, SolverOptions, Supports, TimeGrid)
+from .problem import (Contact, Friction, Geometry, Load, Material, Mesh, MeshSize, Model,
+                      Obstacle, Problem, SolverOptions, Supports, TimeGrid)
 from .results import Result
 from .io.hdf5 import read_result, write_result
 from .many import solve_each, solve_many
@@ -92,7 +97,7 @@ def solve(problem: Problem, on_step=None) -> Result:
 
 __all__ = [
     "Contact", "ConfigError", "Friction", "Geometry", "Load", "Material", "Mesh", "MeshSize",
-    "Obstacle", "Problem", "Result", "SolverOptions", "Supports", "TimeGrid", "load_config",
-    "parse_config", "read_result", "solve", "solve_each", "solve_many", "write_result",
-    "__version__",
+    "Model", "Obstacle", "Problem", "Result", "SolverOptions", "Supports", "TimeGrid",
+    "load_config", "parse_config", "read_result", "solve", "solve_each", "solve_many",
+    "write_result", "__version__",
 ]

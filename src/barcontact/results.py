@@ -128,6 +128,19 @@ class Result:
     solve_time_s: float = 0.0
     final_state: np.ndarray | None = None
 
+    def __repr__(self) -> str:
+        """One short line: steps done of N, the outcome, the mesh and, once a step is
+        solved, the largest penetration of the last step (m); the arrays are left out."""
+        state = ("converged" if self.converged
+                 else f"failed at step {self.failed_step}")
+        mesh = self.problem.mesh
+        parts = [f"steps {len(self.steps)}/{self.problem.time.steps}", state,
+                 f"nx={mesh.nx}", f"ny={mesh.ny}"]
+        if self.records["penetration"]:
+            pen = float(np.max(np.clip(self.records["penetration"][-1], 0.0, None)))
+            parts.append(f"max_penetration={pen:.3g} m")
+        return f"Result({', '.join(parts)})"
+
     @classmethod
     def empty(cls, problem: Problem, grid: Grid, g: np.ndarray) -> "Result":
         """A Result with no steps yet.
