@@ -86,9 +86,8 @@ def test_bad_separate_history_names_its_key(key, value, fragment):
 
 
 def test_bad_history_from_python_raises_the_config_message():
-    p = bc.Problem(load=bc.Load(horizontal_history="sine"), mesh=bc.Mesh(4, 2))
     with pytest.raises(ConfigError, match=r'^load\.horizontal_history: expected "ramp"'):
-        bc.solve(p)
+        bc.solve(bc.Problem(load=bc.Load(horizontal_history="sine"), mesh=bc.Mesh(4, 2)))
 
 
 def test_cli_bad_history_is_one_line_exit_two(tmp_path):
@@ -163,9 +162,8 @@ def test_bad_profile_names_the_key(value, fragment):
 
 
 def test_bad_profile_from_python_raises_the_config_message():
-    p = bc.Problem(load=bc.Load(profile=((0.5, 1.0), (0.2, 2.0))), mesh=bc.Mesh(4, 2))
     with pytest.raises(ConfigError, match=r"^load\.profile: expected .*strictly increasing"):
-        bc.solve(p)
+        bc.solve(bc.Problem(load=bc.Load(profile=((0.5, 1.0), (0.2, 2.0))), mesh=bc.Mesh(4, 2)))
 
 
 def test_a_stored_results_file_from_before_reads_with_the_defaults():

@@ -87,8 +87,9 @@ def solve(problem: Problem, on_step=None) -> Result:
     Raises
     ------
     ValueError
-        If the problem names an unknown contact law, obstacle kind, model or linear
-        solver.  (``load_config`` checks every value of a TOML file before this.)
+        Not for a value of the problem: the dataclasses check every value when they
+        are built, with the schema of a TOML config, and raise :class:`ConfigError`
+        (a ValueError) then (docs/api.md, "Validation").
     """
     from .stepping import run
 

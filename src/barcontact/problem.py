@@ -2,7 +2,8 @@
 
 A :class:`Problem` is pure data: every number in SI units, no behaviour beyond derived
 quantities (Lamé constants, time grid).  ``config.py`` builds it from TOML; users may
-also build it directly in Python::
+also build it directly in Python, where every section checks its values with the schema
+of ``schema.py`` and raises the ConfigError a config would (docs/api.md, "Validation")::
 
     >>> import barcontact as bc
     >>> p = bc.Problem(friction=bc.Friction(coefficient=0.0))
