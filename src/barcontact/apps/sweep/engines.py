@@ -282,17 +282,24 @@ class DaskEngine:
         self.distributed = distributed
         self.quiet = verbose == 0
         self.cluster = None
+        self._environment = contextlib.ExitStack()  # nothing to restore for a remote one
         # Local workers write their runs' files themselves; remote ones send the Results
         # back unless told that they see OUTDIR (--shared-output).
         self.writes_files = scheduler is None or shared_output
         if scheduler is None:
-            with keep_thread_environment():
+            # Kept until close(): the nanny sets them again when it restarts a worker.
+            self._environment = contextlib.ExitStack()
+            self._environment.enter_context(keep_thread_environment())
+            try:
                 self.cluster = distributed.LocalCluster(
                     n_workers=workers, processes=True, threads_per_worker=1,
                     dashboard_address=None, silence_logs=level,
                     # no dashboard; its HTTP server on a free port, not a busy :8787
                     scheduler_kwargs={"dashboard_address": ":0"})
                 self.client = distributed.Client(self.cluster)
+            except BaseException:
+                self._environment.close()
+                raise
             self.n_workers = workers
         else:
             self.client = self._connect(scheduler, timeout)
@@ -332,9 +339,11 @@ class DaskEngine:
 
     def close(self) -> None:
         """Close the client, and the LocalCluster if this engine started one."""
-        with keep_thread_environment():
+        try:
+            self.client.close()
+        finally:
             try:
-                self.client.close()
-            finally:
                 if self.cluster is not None:
                     self.cluster.close()
+            finally:
+                self._environment.close()
