@@ -33,6 +33,14 @@ i = 0..nx−1 and the basis sin(θ_k (nx − i))), and "DD" has the nodes i = 1.
 DST-I basis sin(kπ i/nx), k = 1..nx−1, with W = I.  In every case Mx v_k = m_k W v_k and
 Ax v_k = ax_k W v_k with the same m_k(θ_k), ax_k(θ_k), and Σᵢ Wᵢ sin² = nx/2, so only
 the transforms, the weights W and the end rows of Ax, Mx, Bx depend on the ends.
+
+A simple end ("S": w fixed, u free) makes the line carry one bottom u more than it has
+w: clamped–simple "DS" has u at i = 1..nx and w at i = 1..nx−1, simple–clamped "SD" u at
+i = 0..nx−1 and w at i = 1..nx−1.  The u pencil is then that of "DN" or "ND" (u is
+natural at the simple end), so the interior and its modes are those of the clamped–free
+bar; w, which lives on the contact line only, never enters a modal basis: K_ww = 2h E6 Ax
+(its own Dirichlet–Dirichlet rows) and Bx (now n_u × n_w) enter S directly.  S is then
+(n_u + n_w) × (n_u + n_w), order [u_bottom (n_u), w (n_w)].
 """
 
 from __future__ import annotations
@@ -42,6 +50,8 @@ import scipy.fft as sfft
 
 #: Below this many x-nodes dense transform matrices beat FFT-based sine transforms.
 DENSE_TRANSFORM_MAX = 384
+#: The ends codes StripOperator serves (fem/supports.py maps the supports to them).
+ENDS = ("DN", "ND", "DD", "DS", "SD")
 
 
 def _tri_apply(x, diag, off, axis):
@@ -67,30 +77,54 @@ def _tri_apply(x, diag, off, axis):
 class StripOperator:
     """The clamped stiffness K of the uniform bar grid, in fast-diagonalised form.
 
-    nx, ny: mesh; a, b: element width and height (m); h: half thickness (m);
-    E1, E6: the elastic constants (N/m²); ends: "DN" (clamped–free), "ND" (free–clamped)
-    or "DD" (clamped–clamped).  ``self.nx`` is the number of free line nodes: nx for
-    "DN" and "ND", nx − 1 for "DD".
+    Parameters
+    ----------
+    nx, ny : int
+        Mesh cells along x and across the thickness.
+    a, b : float
+        Element width and height (m).
+    h : float
+        Half thickness (m).
+    E1, E6 : float
+        The elastic constants (N/m²).
+    ends : str
+        One letter per end (left, right): "DN" clamped–free, "ND" free–clamped, "DD"
+        clamped–clamped, "DS" clamped–simple, "SD" simple–clamped.
+
+    ``self.nx`` is the number of free u line nodes (``self.nodes``: nx, or nx − 1 for
+    "DD"), ``self.nw`` that of free w nodes (``self.w_nodes``: the contact nodes; nx − 1
+    with a simple end, else ``self.nx``), and ``self.cu`` the position of each w node
+    among the u nodes.
     """
 
     def __init__(self, nx: int, ny: int, a: float, b: float, h: float, E1: float, E6: float,
                  ends: str = "DN"):
-        if ends not in ("DN", "ND", "DD"):
-            raise ValueError(f"fast path: ends must be DN, ND or DD, got {ends!r}")
+        if ends not in ENDS:
+            raise ValueError(f"fast path: ends must be one of {', '.join(ENDS)}, got {ends!r}")
         self.ends, self.cells = ends, nx
-        n = nx - 1 if ends == "DD" else nx
+        # u is natural at a simple end: the u pencil (and every modal quantity) is that
+        # of the clamped–free bar.
+        self.pencil = pencil = ends.replace("S", "N")
+        n = nx - 1 if pencil == "DD" else nx
         self.nx, self.ny, self.a, self.b, self.h = n, ny, a, b, h
         self.E1, self.E6 = E1, E6
         # Line nodes of the free DOFs, increasing.
-        self.nodes = np.arange(0 if ends == "ND" else 1, n + (0 if ends == "ND" else 1))
+        self.nodes = np.arange(0 if pencil == "ND" else 1, n + (0 if pencil == "ND" else 1))
+        # w is fixed at a clamped and at a simple end.
+        self.w_nodes = np.arange(0 if ends[0] == "N" else 1, nx + (1 if ends[1] == "N" else 0))
+        self.nw = self.w_nodes.size
+        self.cu = np.searchsorted(self.nodes, self.w_nodes)
         # The natural end's row of the 1D matrices in x (halved diagonal), if any.
-        nat = {"DN": [-1], "ND": [0], "DD": []}[ends]
+        nat = {"DN": [-1], "ND": [0], "DD": []}[pencil]
         self.Ax_d = np.full(n, 2.0 / a)
         self.Ax_d[nat] = 1.0 / a
         self.Ax_o = -1.0 / a
         self.Mx_d = np.full(n, 4.0 * a / 6.0)
         self.Mx_d[nat] = 2.0 * a / 6.0
         self.Mx_o = a / 6.0
+        # Ax on the w nodes (K_ww = 2h E6 Ax), halved at a free end of w.
+        self.Axw_d = np.full(self.nw, 2.0 / a)
+        self.Axw_d[np.isin(self.w_nodes, (0, nx))] = 1.0 / a
         # 1D matrices in y on rows 0..ny (natural at both ends).
         m = ny + 1
         self.My_d = np.full(m, 4.0 * b / 6.0)
@@ -102,7 +136,7 @@ class StripOperator:
         # Modes of the pencil (Ax, Mx): Mx v_k = m_k W v_k, Ax v_k = ax_k W v_k with the
         # trapezoid weights W = diag(1, .., 1, 1/2), and Σᵢ Wᵢ sin²(θ_k i) = nx/2.
         k = np.arange(1, n + 1)
-        if ends == "DD":
+        if pencil == "DD":
             self.theta = k * np.pi / nx
         else:
             self.theta = (2 * k - 1) * np.pi / (2 * nx)
@@ -147,24 +181,24 @@ class StripOperator:
     def _sine_index(self):
         """The argument i of sin(θ_k i) at each free node: the node itself, or its
         distance nx − i from the clamp for "ND" (the mirror image of "DN")."""
-        return self.cells - self.nodes if self.ends == "ND" else self.nodes
+        return self.cells - self.nodes if self.pencil == "ND" else self.nodes
 
     def sig(self, y):
         """Σ y with Σ[i, k] = sin(θ_k i), along axis 0."""
         if self._dense:
             return self._Sig @ y
-        if self.ends == "DD":
+        if self.pencil == "DD":
             return 0.5 * sfft.dst(y, type=1, axis=0, workers=-1)
         out = 0.5 * sfft.dst(y, type=2, axis=0, workers=-1)
-        return out[::-1] if self.ends == "ND" else out
+        return out[::-1] if self.pencil == "ND" else out
 
     def sigT(self, f):
         """Σᵀ f along axis 0."""
         if self._dense:
             return self._Sig.T @ f
-        if self.ends == "DD":  # Σ is symmetric
+        if self.pencil == "DD":  # Σ is symmetric
             return 0.5 * sfft.dst(f, type=1, axis=0, workers=-1)
-        if self.ends == "ND":
+        if self.pencil == "ND":
             f = f[::-1]
         out = 0.5 * sfft.dst(f, type=3, axis=0, workers=-1)
         if f.ndim == 1:
@@ -197,17 +231,19 @@ class StripOperator:
         W = self.W if y.ndim == 1 else self.W[:, None]
         return W * self.sig(mw * y)
 
-    def _embed(self, v):
-        """v on the free nodes → on all nodes 0..nx (zero at the fixed ends), axis 0."""
+    def _embed(self, v, nodes):
+        """v on ``nodes`` → on all nodes 0..nx (zero at the fixed ends), axis 0."""
         full = np.zeros((self.cells + 1,) + v.shape[1:])
-        full[self.nodes] = v
+        full[nodes] = v
         return full
 
-    def _B_general(self, w, transpose=False, absolute=False):
+    def _B_general(self, w, transpose=False, absolute=False, to_w=None):
         """Bx w, Bxᵀ w or |Bx| w along axis 0 for any ends: the full-line
         (Bx w)_i = (w_{i+1} − w_{i−1})/2 with the end rows (w_1 − w_0)/2 and
-        (w_nx − w_{nx−1})/2, restricted to the free nodes."""
-        f = self._embed(w)
+        (w_nx − w_{nx−1})/2, from the free nodes of the columns to those of the rows (Bx:
+        w nodes → u nodes; ``to_w``, by default ``transpose``: u nodes → w nodes)."""
+        to_w = transpose if to_w is None else to_w
+        f = self._embed(w, self.nodes if to_w else self.w_nodes)
         y = np.zeros_like(f)
         sign = 1.0 if absolute else -1.0
         if transpose:
@@ -218,7 +254,7 @@ class StripOperator:
             y[1:] += sign * 0.5 * f[:-1]
         y[0] += sign * 0.5 * f[0]
         y[-1] += 0.5 * f[-1]
-        return y[self.nodes]
+        return y[self.w_nodes if to_w else self.nodes]
 
     def Bx(self, w):
         """Bx w with Bx[i, m] = ∫ φ_i φ_m' dx (nodes 1..nx, w_0 = 0)."""
@@ -241,7 +277,8 @@ class StripOperator:
         return y
 
     def Ax(self, v):
-        return _tri_apply(v, self.Ax_d, self.Ax_o, 0)
+        """Ax v for v on the w nodes (K_ww = 2h E6 Ax)."""
+        return _tri_apply(v, self.Axw_d, self.Ax_o, 0)
 
     # ------------------------------------------------------ interior (tridiagonal)
     def _thomas_factor(self):
@@ -277,7 +314,7 @@ class StripOperator:
 
     def Kci_modal(self, Y):
         """K_ci applied to the interior field with modal coefficients Y: the forces on
-        [u_bottom, w] (2nx,)."""
+        [u_bottom, w] (nx + nw,)."""
         fu = self.P(self.c1 * Y[:, 0])
         fw = self.E6 * self.BxT(self.V(Y[:, -1]))
         return np.concatenate([fu, fw])
@@ -286,7 +323,7 @@ class StripOperator:
         """(α, β): the interior RHS amplitudes of K_ic d_c per mode, on rows j = 1 (α) and
         j = ny (β), so that K_ii⁻¹ K_ic d_c has modal coefficients α z1 + β zn."""
         n = self.nx
-        u, w = d_c[:n], d_c[n:2 * n]
+        u, w = d_c[:n], d_c[n:n + self.nw]
         alpha = self.c1 * self.PT(u)
         beta = self.E6 * self.VT(self.Bx(w))
         return alpha, beta
@@ -307,9 +344,9 @@ class StripOperator:
 
     # ---------------------------------------------------------- Schur complement
     def S_matvec(self, d_c):
-        """S d_c for d_c = [u_bottom, w] (2nx,), in O(nx log nx)."""
+        """S d_c for d_c = [u_bottom, w] (nx + nw,), in O(nx log nx)."""
         n, E6 = self.nx, self.E6
-        u, w = d_c[:n], d_c[n:2 * n]
+        u, w = d_c[:n], d_c[n:n + self.nw]
         uh = self.PT(u)
         bw = self.VT(self.Bx(w))
         fu = self.P(self.g_uu * uh - self.g_uw * bw) - E6 * self.Bx(w)
@@ -325,18 +362,18 @@ class StripOperator:
             # Row i of the result is Σ applied to γ ⊙ Σ[i, :]; transforms along the
             # contiguous axis are the fast ones.
             self._SigT_rows = np.sin(np.outer(self._sine_index(), self.theta))
-        if self.ends == "DD":
+        if self.pencil == "DD":
             return 0.5 * sfft.dst(self._SigT_rows * gamma[None, :], type=1, axis=1, workers=-1)
         out = 0.5 * sfft.dst(self._SigT_rows * gamma[None, :], type=2, axis=1, workers=-1)
-        return out[:, ::-1] if self.ends == "ND" else out
+        return out[:, ::-1] if self.pencil == "ND" else out
 
     def schur_dense(self) -> np.ndarray:
-        """S as a dense (2nx, 2nx) array, order [u_bottom (nodes 1..nx), w (1..nx)]."""
-        n, E6 = self.nx, self.E6
+        """S as a dense (nx + nw)² array, order [u_bottom (``nodes``), w (``w_nodes``)]."""
+        n, nw, E6 = self.nx, self.nw, self.E6
         W = self.W
         s2 = self.s**2
         m = self.m_k
-        S = np.empty((2 * n, 2 * n))
+        S = np.empty((n + nw, n + nw))
         # S_uu = W Σ diag(s² m² g_uu) Σᵀ W
         G = self._sig_diag_sigT(s2 * m * m * self.g_uu)
         S[:n, :n] = W[:, None] * G * W[None, :]
@@ -348,8 +385,8 @@ class StripOperator:
         # S_ww = 2h E6 Ax − Bxᵀ Σ diag(s² g_ww) Σᵀ Bx
         G = self._sig_diag_sigT(s2 * self.g_ww)
         BGB = self._right_Bx(self._right_Bx(G).T)   # (G Bx)ᵀ Bx = Bxᵀ G Bx (G symmetric)
-        Axd = np.diag(self.Ax_d) + np.diag(np.full(n - 1, self.Ax_o), 1) + np.diag(
-            np.full(n - 1, self.Ax_o), -1)
+        Axd = np.diag(self.Axw_d) + np.diag(np.full(nw - 1, self.Ax_o), 1) + np.diag(
+            np.full(nw - 1, self.Ax_o), -1)
         S[n:, n:] = 2.0 * self.h * E6 * Axd - BGB
         self._SigT_rows = None
         # Symmetrise the rounding.
@@ -360,7 +397,7 @@ class StripOperator:
     def _Bx_dense(self):
         n = self.nx
         if self.ends != "DN":
-            return self._B_general(np.eye(n))
+            return self._B_general(np.eye(self.nw))
         B = np.zeros((n, n))
         idx = np.arange(n - 1)
         B[idx, idx + 1] = 0.5
@@ -424,7 +461,7 @@ class StripOperator:
         out[-1] += aw
         out[0] += aw
         Kw = E6 * self._absBxT(U[-1] + U[0]) + 2.0 * self.h * E6 * _tri_apply(
-            w, np.abs(self.Ax_d), abs(self.Ax_o), 0)
+            w, np.abs(self.Axw_d), abs(self.Ax_o), 0)
         return np.concatenate([out.ravel(), Kw])
 
     def _absBx(self, w):
@@ -438,7 +475,7 @@ class StripOperator:
 
     def _absBxT(self, v):
         if self.ends != "DN":
-            return self._B_general(v, absolute=True)
+            return self._B_general(v, absolute=True, to_w=True)
         y = np.zeros_like(v)
         y[1:] += 0.5 * v[:-1]
         y[:-1] += 0.5 * v[1:]
@@ -448,10 +485,10 @@ class StripOperator:
     def absK_norm(self) -> float:
         """An upper bound of ‖|K|‖₂: the largest row sum of |K| (|K| is symmetric)."""
         if self._absK_norm is None:
-            n = self.nx * (self.ny + 2)
+            n = self.nx * (self.ny + 1) + self.nw
             self._absK_norm = float(self.absK_apply(np.ones(n)).max())
         return self._absK_norm
 
     def diagonal_bottom_u(self) -> np.ndarray:
-        """K's diagonal at the bottom-fibre u DOFs, nodes 1..nx."""
+        """K's diagonal at the bottom-fibre u DOFs (``nodes``)."""
         return self.E1 * self.Ax_d * self.My_d[0] + self.E6 * self.Mx_d * self.Ay_d[0]
