@@ -214,12 +214,11 @@ def test_fast_newton_takes_the_full_newtons_iterates(supports):
     changes, states equal to 1e-12 relative; and the node sets touch."""
     prob = _contact_problem(supports)
     disc = Discretization(prob)
-    assert uses_fast_path(disc) == (supports in FAST)
+    # Every accepted combination has a fast transform (the mixed ones: test_supports_fast.py).
+    assert uses_fast_path(disc)
     full = StepSolver(disc.K, disc.line, make_solver("plain"), prob.solver.tolerance,
                       prob.solver.max_iterations)
-    other = FastPath(disc, prob.solver) if supports in FAST else StepSolver(
-        disc.K, disc.line, make_solver("cgs-ilu"), prob.solver.tolerance,
-        prob.solver.max_iterations)
+    other = FastPath(disc, prob.solver)
     X = np.zeros(disc.n_free + disc.line.uf.size)
     worst = 0.0
     for t in prob.time.times:
@@ -227,12 +226,11 @@ def test_fast_newton_takes_the_full_newtons_iterates(supports):
         Xa, ra = full.solve(X, F, u_prev)
         Xb, rb = other.solve(X, F, u_prev)
         assert ra.converged and rb.converged
-        if supports in FAST:
-            assert (ra.iterations, ra.strategy, ra.active_set_changes) == (
-                rb.iterations, rb.strategy, rb.active_set_changes)
+        assert (ra.iterations, ra.strategy, ra.active_set_changes) == (
+            rb.iterations, rb.strategy, rb.active_set_changes)
         worst = max(worst, np.abs(Xa - Xb).max() / np.abs(Xa).max())
         X = Xa
-    assert worst <= (1e-12 if supports in FAST else 1e-8), worst
+    assert worst <= 1e-12, worst
     w = disc.full_displacement(X[:disc.n_free])[disc.grid.w_dofs]
     assert np.any(-w - disc.g_all > 0.0), "the case does not touch"
 

@@ -145,8 +145,8 @@ def fast_path_applies(problem: Problem) -> bool:
     """True when ``problem`` runs on the condensed fast path: its ``solver.linear`` asks
     for it where it applies (``linalg.LINEAR_OPTIONS``: ``"direct"``), the model is the
     bar (the fast diagonalisation is the bar's), the law a penalty (Signorini adds
-    the pressure unknowns), and the supports have a fast transform (a simple end,
-    fem/supports.py, takes the assembled path).
+    the pressure unknowns), and the supports have a fast transform (fem/supports.py:
+    every combination with a clamp).
 
     Parameters
     ----------

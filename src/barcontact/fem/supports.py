@@ -1,24 +1,37 @@
-"""Which end supports the fast path serves, and how its x-pencil ends follow from them.
+"""Which end supports the fast path serves, and the fastdiag ``ends`` code they map to.
 
-The fast diagonalisation (fastdiag.py) needs u and w fixed at the same ends: then the
-bottom u and w of the contact line live on the same line nodes and the interior (u at
-rows 1..ny) has one sine basis in x.  A clamped end fixes both (Dirichlet, "D"), a free
-end neither (natural, "N").  A simple end fixes w but not u, so the line carries one u
-more than it has w; those combinations (clamped–simple, simple–clamped) run on the
-assembled Newton matrix instead.
+One letter per end (fastdiag.py): a clamped end fixes u and w (Dirichlet, "D"), a free
+end neither (natural, "N"), a simple end w only ("S").  The fast diagonalisation needs
+one clamp: its u pencil (Dirichlet at the clamp, natural at a free or simple end) then
+has no zero mode.  With a simple end the contact line carries one bottom u more than it
+has w (the u at the simple end node is free, its w fixed), which the condensed layout
+of solvers/condensed.py allows for.  Every combination the configuration accepts
+(config.check_supports) has a clamp, so every one has a fast transform.
 """
 
 from __future__ import annotations
 
 from ..problem import Supports
 
-_END = {"clamped": "D", "free": "N"}
+_END = {"clamped": "D", "free": "N", "simple": "S"}
+#: The ends codes served: one clamp, the other end clamped, free or simple.
+FAST_ENDS = ("DN", "ND", "DD", "DS", "SD")
 
 
 def fast_ends(supports: Supports) -> str | None:
-    """The fastdiag ``ends`` ("DN", "ND" or "DD") of these supports, or None when the
-    fast path cannot serve them (a simple end, or no clamp)."""
-    if supports.left not in _END or supports.right not in _END:
-        return None
-    ends = _END[supports.left] + _END[supports.right]
-    return ends if ends in ("DN", "ND", "DD") else None
+    """The fastdiag ``ends`` code of these supports.
+
+    Parameters
+    ----------
+    supports : Supports
+        The left and right end supports.
+
+    Returns
+    -------
+    str or None
+        "DN", "ND", "DD", "DS" or "SD" (left letter first), or None when the fast path
+        cannot serve them (no clamp: u has a rigid translation the u pencil cannot
+        invert; the configuration refuses those anyway).
+    """
+    ends = _END.get(supports.left, "?") + _END.get(supports.right, "?")
+    return ends if ends in FAST_ENDS else None

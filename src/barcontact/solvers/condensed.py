@@ -1,9 +1,14 @@
 """The fast path: semi-smooth Newton condensed onto the contact line (docs/solver.md).
 
-K never changes and only the 2 nx contact DOFs (bottom u and w) and ξ are nonlinear, so
+K never changes and only the contact DOFs (bottom u and w) and ξ are nonlinear, so
 each step is solved on the condensed unknowns
 
-    Xc = [u_bottom (nc), w (nc), β, ξ (nc)]
+    Xc = [u_bottom (nu), w (nc), β, ξ (nc)]
+
+over the nc contact nodes (those whose w is free).  With a simple end its bottom u is free
+but has no w, no pressure and no friction, so nu = nc + 1 and that u row is purely elastic
+(exactly as in the full Newton, whose contact line skips the node); otherwise nu = nc.
+``StripOperator.cu`` gives the u row of each contact node.
 
 with the Schur complement S of ``fastdiag.StripOperator`` in place of K.  The interior
 displacement is never iterated: it is d_i = K_ii⁻¹(F_i − K_ic d_c) + β e, where
@@ -109,10 +114,12 @@ class LinearStats:
 class CondensedNewtonMatrix:
     """Solves J(σ) x = b for the condensed Newton matrix of the current branch σ.
 
-    J rows (n = nc):  u: S_u· d + ρ_u β − c ξ;  w: S_w· d + ρ_w β + h w;  β: η' β;
-    ξ: a u + bb w + g ξ.  A base branch σ0 is factorised once (ξ and the stick u
-    eliminated node by node, then a dense LU/Cholesky of the rest); other branches are
-    solved with the Woodbury identity on the rows that differ from σ0.
+    J rows (n = nc contact nodes, nu ≥ n bottom u):  u: S_u· d + ρ_u β − c ξ (− c ξ only on
+    the contact nodes' u rows ``op.cu``);  w: S_w· d + ρ_w β + h w;  β: η' β;
+    ξ: a u + bb w + g ξ.  Unknowns [u (nu), w (n), β, ξ (n)], ``size`` in all.  A base
+    branch σ0 is factorised once (ξ and the stick u eliminated node by node, then a dense
+    LU/Cholesky of the rest); other branches are solved with the Woodbury identity on the
+    rows that differ from σ0.
     """
 
     def __init__(self, S: np.ndarray, op: StripOperator, c: np.ndarray,
@@ -123,13 +130,17 @@ class CondensedNewtonMatrix:
         self.op = op
         self.c = c
         self.n = n = c.size
-        self.rho = np.zeros(2 * n)
+        self.nu = op.nx
+        self.cu = op.cu
+        self.nd = self.nu + n           # [u, w]; β at nd, ξ from nd + 1
+        self.size = self.nd + 1 + n
+        self.rho = np.zeros(self.nd)
         self.eta = 1.0
         self.stats = stats or LinearStats()
         # Woodbury columns cost one base solve each, BLAS-3 batched; past ~n_R/8 of
         # them a fresh factorisation is cheaper.  Small systems are overhead-bound, so
         # they tolerate a larger rank.
-        self.max_rank = max_rank if max_rank is not None else max(64, (2 * n) // 4)
+        self.max_rank = max_rank if max_rank is not None else max(64, self.nd // 4)
         self.base: NodeJacobian | None = None
 
     def set_interior(self, rho: np.ndarray, eta: float):
@@ -148,7 +159,13 @@ class CondensedNewtonMatrix:
             raise LinearSolverError("fast path: a node row with dP/dξ = 1 and no Δu term")
         T = np.flatnonzero(stick)
         N = np.flatnonzero(~stick)
-        R = np.concatenate([N, n + np.arange(n)])
+        # Kept u rows: all but the stick nodes' (in order, so that with none stick the
+        # reduced matrix is S itself); posN: where the non-stick contact u's sit in them.
+        keep = np.ones(self.nu, dtype=bool)
+        keep[self.cu[T]] = False
+        Ru = np.flatnonzero(keep)
+        self.posN, self.nRu, self.cuT = np.searchsorted(Ru, self.cu[N]), Ru.size, self.cu[T]
+        R = np.concatenate([Ru, self.nu + np.arange(n)])
         # Free the previous base first: at nx = 2048 each of these is ~100 MiB.
         self._fac = self._zbuf = self.S_RT = self.S_T = None
         trivial = not T.size and not np.any(jac.w_w) and not np.any(a0) and not np.any(bb0)
@@ -160,27 +177,26 @@ class CondensedNewtonMatrix:
             self._fac = self._factor_reduced(S, R, N, c[N] * a0[N] / xx0[N], c[N] * bb0[N] / xx0[N],
                                              jac.w_w)
         self.T, self.N, self.R = T, N, R
-        self.S_RT = S[np.ix_(R, T)] if T.size else None
-        self.S_T = S[T, :] if T.size else None
+        self.S_RT = S[np.ix_(R, self.cuT)] if T.size else None
+        self.S_T = S[self.cuT, :] if T.size else None
         self.base = NodeJacobian(jac.w_w.copy(), a0.copy(), bb0.copy(), xx0.copy())
         self._pre = {"c_g": c[N] / xx0[N], "aN": a0[N], "bbN": bb0[N], "gN": xx0[N],
                      "aT": a0[T], "cT": c[T]}
         self._zslot: dict[tuple[int, int], int] = {}
         # Column-major, so that the first _zcount columns are one contiguous block.
-        self._zbuf = np.empty((3 * n + 1, 0), order="F")
+        self._zbuf = np.empty((self.size, 0), order="F")
         self._zcount = 0
         self._cap_key = None
         self.stats.factorizations += 1
         self.stats.factor_time_s += time.perf_counter() - t0
 
     def _factor_reduced(self, S, R, N, diag_u, coup_uw, h):
-        n, nN = self.n, N.size
+        n, q, nRu = self.n, self.posN, self.nRu
 
         def build():
             A = S[np.ix_(R, R)]
-            q = np.arange(nN)
             A[q, q] += diag_u
-            A[nN + np.arange(n), nN + np.arange(n)] += h
+            A[nRu + np.arange(n), nRu + np.arange(n)] += h
             return A
 
         if not np.any(coup_uw):
@@ -189,7 +205,7 @@ class CondensedNewtonMatrix:
             if info == 0:
                 return ("chol", (ch,))
         A = build()
-        A[np.arange(nN), nN + N] += coup_uw
+        A[q, nRu + N] += coup_uw
         lu, piv, info = sla.lapack.dgetrf(A, overwrite_a=True)
         if info != 0:
             raise LinearSolverError(f"fast path: singular condensed Newton matrix (info={info})")
@@ -206,62 +222,65 @@ class CondensedNewtonMatrix:
         return x
 
     def base_solve(self, B):
-        """J(σ0)⁻¹ B for B of shape (3n+1,) or (3n+1, m)."""
+        """J(σ0)⁻¹ B for B of shape (size,) or (size, m)."""
         if B.ndim == 1:
             return self._base_solve_vec(B)
-        n, pre = self.n, self._pre
-        T, N = self.T, self.N
-        xb = B[2 * n] / self.eta
-        r_u = B[:n] - self.rho[:n, None] * xb
-        r_w = B[n:2 * n] - self.rho[n:, None] * xb
-        r_x = B[2 * n + 1:]
-        rhs = np.concatenate([r_u[N] + pre["c_g"][:, None] * r_x[N], r_w])
+        nu, nd, pre = self.nu, self.nd, self._pre
+        T, N, q, nRu = self.T, self.N, self.posN, self.nRu
+        xb = B[nd] / self.eta
+        r_u = B[:nu] - self.rho[:nu, None] * xb
+        r_w = B[nu:nd] - self.rho[nu:, None] * xb
+        r_x = B[nd + 1:]
+        rhs = np.concatenate([r_u[self.R[:nRu]], r_w])
+        rhs[q] += pre["c_g"][:, None] * r_x[N]
         if T.size:
             x_uT = r_x[T] / pre["aT"][:, None]
             rhs -= self.S_RT @ x_uT
         xR = self._fac_solve(rhs)
         X = np.empty_like(B)
-        X[:n][N] = xR[: N.size]
-        X[n:2 * n] = xR[N.size:]
-        X[2 * n] = xb
-        X[2 * n + 1:][N] = (r_x[N] - pre["aN"][:, None] * X[:n][N]
-                            - pre["bbN"][:, None] * X[n:2 * n][N]) / pre["gN"][:, None]
+        X[:nu][self.R[:nRu]] = xR[:nRu]
+        X[nu:nd] = xR[nRu:]
+        X[nd] = xb
+        X[nd + 1:][N] = (r_x[N] - pre["aN"][:, None] * xR[q]
+                         - pre["bbN"][:, None] * X[nu:nd][N]) / pre["gN"][:, None]
         if T.size:
-            X[:n][T] = x_uT
-            X[2 * n + 1:][T] = (self.S_T @ X[:2 * n] - r_u[T]) / pre["cT"][:, None]
+            X[:nu][self.cuT] = x_uT
+            X[nd + 1:][T] = (self.S_T @ X[:nd] - r_u[self.cuT]) / pre["cT"][:, None]
         return X
 
     def _base_solve_vec(self, b):
-        n, pre = self.n, self._pre
-        T, N, nN = self.T, self.N, self.N.size
-        xb = b[2 * n] / self.eta
-        r = b[:2 * n] - self.rho * xb
-        r_x = b[2 * n + 1:]
+        nd, pre = self.nd, self._pre
+        T, N, q, nRu = self.T, self.N, self.posN, self.nRu
+        xb = b[nd] / self.eta
+        r = b[:nd] - self.rho * xb
+        r_x = b[nd + 1:]
         rhs = r[self.R]
-        rhs[:nN] += pre["c_g"] * r_x[N]
+        rhs[q] += pre["c_g"] * r_x[N]
         if T.size:
             x_uT = r_x[T] / pre["aT"]
             rhs -= self.S_RT @ x_uT
         xR = self._fac_solve(rhs)
         x = np.empty_like(b)
         x[self.R] = xR
-        x[2 * n] = xb
-        x[2 * n + 1:][N] = (r_x[N] - pre["aN"] * xR[:nN] - pre["bbN"] * xR[nN:][N]) / pre["gN"]
+        x[nd] = xb
+        x[nd + 1:][N] = (r_x[N] - pre["aN"] * xR[q] - pre["bbN"] * xR[nRu:][N]) / pre["gN"]
         if T.size:
-            x[T] = x_uT
-            x[2 * n + 1:][T] = (self.S_T @ x[:2 * n] - r[T]) / pre["cT"]
+            x[self.cuT] = x_uT
+            x[nd + 1:][T] = (self.S_T @ x[:nd] - r[self.cuT]) / pre["cT"]
         return x
 
     # ---------------------------------------------------------------- apply J
     def apply(self, jac: NodeJacobian, x):
-        n, c = self.n, self.c
-        d, xb, xi = x[:2 * n], x[2 * n], x[2 * n + 1:]
+        """J(σ) x for the branch given by its node rows ``jac``; x of shape (size,)."""
+        nu, nd, c, cu = self.nu, self.nd, self.c, self.cu
+        d, xb, xi = x[:nd], x[nd], x[nd + 1:]
         y = np.empty_like(x)
-        Sd = self.op.S_matvec(d) if n > 256 else self.S @ d
-        y[:n] = Sd[:n] + self.rho[:n] * xb - c * xi
-        y[n:2 * n] = Sd[n:] + self.rho[n:] * xb + jac.w_w * d[n:]
-        y[2 * n] = self.eta * xb
-        y[2 * n + 1:] = jac.xi_u * d[:n] + jac.xi_w * d[n:] + jac.xi_xi * xi
+        Sd = self.op.S_matvec(d) if nu > 256 else self.S @ d
+        y[:nu] = Sd[:nu] + self.rho[:nu] * xb
+        y[cu] -= c * xi
+        y[nu:nd] = Sd[nu:] + self.rho[nu:] * xb + jac.w_w * d[nu:]
+        y[nd] = self.eta * xb
+        y[nd + 1:] = jac.xi_u * d[cu] + jac.xi_w * d[nu:] + jac.xi_xi * xi
         return y
 
     # ---------------------------------------------------------------- solve
@@ -280,17 +299,17 @@ class CondensedNewtonMatrix:
     def _columns(self, qw, qx):
         """Slots of the cached columns J(σ0)⁻¹ e_r, r = w_i for i in qw and ξ_i for i in
         qx; the missing ones are computed in one batched base solve."""
-        n, slot = self.n, self._zslot
+        size, slot = self.size, self._zslot
         want = [(0, i) for i in qw.tolist()] + [(1, i) for i in qx.tolist()]
         missing = [k for k in want if k not in slot]
         if missing:
-            E = np.zeros((3 * n + 1, len(missing)))
-            rows = [i + (n if kind == 0 else 2 * n + 1) for kind, i in missing]
+            E = np.zeros((size, len(missing)))
+            rows = [i + (self.nu if kind == 0 else self.nd + 1) for kind, i in missing]
             E[rows, np.arange(len(missing))] = 1.0
             Z = self.base_solve(E)
             need = self._zcount + len(missing)
             if need > self._zbuf.shape[1]:
-                grow = np.empty((3 * n + 1, max(need, 2 * self._zbuf.shape[1], 16)), order="F")
+                grow = np.empty((size, max(need, 2 * self._zbuf.shape[1], 16)), order="F")
                 grow[:, : self._zcount] = self._zbuf[:, : self._zcount]
                 self._zbuf = grow
             self._zbuf[:, self._zcount:need] = Z
@@ -324,18 +343,18 @@ class CondensedNewtonMatrix:
         return x
 
     def _woodbury(self, jac, b, qw, qx, dh, da, dbb, dg):
-        n = self.n
+        nu = self.nu
         self.stats.woodbury_solves += 1
         self.stats.max_rank = max(self.stats.max_rank, qw.size + qx.size)
         slots = self._columns(qw, qx)
         y = self.base_solve(b)
-        u_r, w_r, x_r = qx, n + qx, 2 * n + 1 + qx
+        u_r, w_r, x_r = self.cu[qx], nu + qx, self.nd + 1 + qx
         key = (slots.tobytes(), dh[qw].tobytes(), da[qx].tobytes(), dbb[qx].tobytes(),
                dg[qx].tobytes())
         if self._cap_key != key:
             # Vᵀ Z from the rows V touches only: O(rank²), Z itself is never copied.
             Zb = self._zbuf
-            top = dh[qw][:, None] * Zb[np.ix_(n + qw, slots)]
+            top = dh[qw][:, None] * Zb[np.ix_(nu + qw, slots)]
             bot = (da[qx][:, None] * Zb[np.ix_(u_r, slots)]
                    + dbb[qx][:, None] * Zb[np.ix_(w_r, slots)]
                    + dg[qx][:, None] * Zb[np.ix_(x_r, slots)])
@@ -345,7 +364,7 @@ class CondensedNewtonMatrix:
             if info != 0:
                 raise LinearSolverError(f"fast path: singular capacitance matrix (info={info})")
             self._cap_key, self._cap = key, (lu, piv)
-        vy = np.concatenate([dh[qw] * y[n + qw],
+        vy = np.concatenate([dh[qw] * y[nu + qw],
                              da[qx] * y[u_r] + dbb[qx] * y[w_r] + dg[qx] * y[x_r]])
         z, info = sla.lapack.dgetrs(*self._cap, vy)
         zfull = np.zeros(self._zcount)
@@ -359,15 +378,17 @@ class CondensedStepSolver(StepSolver):
 
     def __init__(self, fast: "FastPath", line: ContactLine, linear: CondensedNewtonMatrix,
                  tolerance: float, max_iterations: int):
-        n = line.c.size
+        n, nu = line.c.size, linear.nu
         self.fast = fast
         self.K = None
-        self.line = ContactLine(uf=np.arange(n), wf=n + np.arange(n), c=line.c, gap=line.gap,
+        # In Xc: the contact nodes' bottom u (all of them but a simple end's) and w.
+        self.line = ContactLine(uf=linear.cu, wf=nu + np.arange(n), c=line.c, gap=line.gap,
                                 stiffness=line.stiffness, mu=line.mu, r=line.r)
         self.linear_solve = linear
         self.tolerance = tolerance
         self.max_iterations = max_iterations
-        self.nf = 2 * n + 1
+        self.nu, self.nd = nu, nu + n
+        self.nf = self.nd + 1
         self.nc = n
         self._last = None
         self._gfin = np.where(np.isfinite(line.gap), np.abs(line.gap), 0.0)
@@ -381,17 +402,18 @@ class CondensedStepSolver(StepSolver):
         return np.where(p > 0, self.line.c * stiffness, 0.0)
 
     def evaluate(self, X, F, u_prev, stiffness, r, want_jacobian=False):
-        ln, n, lin = self.line, self.nc, self.linear_solve
-        u, w, beta, xi = X[:n], X[n:2 * n], X[2 * n], X[2 * n + 1:]
+        ln, nu, nd, lin = self.line, self.nu, self.nd, self.linear_solve
+        u, w, beta, xi = X[ln.uf], X[nu:nd], X[nd], X[nd + 1:]
         p, dp = normal_pressure(w, ln.gap, stiffness)
         du = u - u_prev
         P, status, dP_dxi, dP_du, dP_dw = friction_projection(xi, du, p, dp, ln.mu, r)
-        Sd = self.fast.S_matvec(X[:2 * n])
+        Sd = self.fast.S_matvec(X[:nd])
         G = np.empty_like(X)
-        G[:n] = Sd[:n] + lin.rho[:n] * beta - F[:n] - ln.c * xi
-        G[n:2 * n] = Sd[n:] + lin.rho[n:] * beta - F[n:2 * n] - ln.c * p
-        G[2 * n] = self.fast.eta * beta
-        G[2 * n + 1:] = ln.c * (xi - P)
+        G[:nu] = Sd[:nu] + lin.rho[:nu] * beta - F[:nu]
+        G[ln.uf] -= ln.c * xi
+        G[nu:nd] = Sd[nu:] + lin.rho[nu:] * beta - F[nu:nd] - ln.c * p
+        G[nd] = self.fast.eta * beta
+        G[nd + 1:] = ln.c * (xi - P)
         self._last = _Evaluated(X, X.copy(), float(np.sqrt(G @ G)), stiffness, p)
         if not want_jacobian:
             return Evaluation(G, status, p)
@@ -400,8 +422,8 @@ class CondensedStepSolver(StepSolver):
         return Evaluation(G, status, p, jac)
 
     def scales(self, X, F, stiffness):
-        ln, n = self.line, self.nc
-        w, xi = X[n:2 * n], X[2 * n + 1:]
+        ln = self.line
+        w, xi = X[self.nu:self.nd], X[self.nd + 1:]
         last = self._last
         hit = last is not None and last.matches(X)
         if hit and last.stiffness == stiffness:
@@ -433,14 +455,16 @@ class FastPath:
         ny = grid.ny
         self.shared = shared if shared is not None else FastShared.build(disc)
         self.op = self.shared.op
-        n = self.op.nx  # free line nodes: nx, or nx − 1 with both ends clamped
+        n = self.op.nx  # free u line nodes: nx, or nx − 1 with both ends clamped
+        nw = self.op.nw  # free w line nodes (the contact nodes): n, or n − 1 with a simple end
         ln = disc.line
         # The free-DOF layout the operator assumes (Grid.free_dofs order).
-        if not (np.array_equal(ln.uf, np.arange(n))
-                and np.array_equal(ln.wf, n * (ny + 1) + np.arange(n))):
+        if not (np.array_equal(ln.uf, self.op.cu)
+                and np.array_equal(ln.wf, n * (ny + 1) + np.arange(nw))):
             raise RuntimeError("fast path: unexpected free-DOF layout")
         self.n = n
-        self.nf = n * (ny + 2)
+        self.nd = n + nw  # the condensed displacements [u_bottom, w]
+        self.nf = n * (ny + 1) + nw
         self.stats = LinearStats(schur_time_s=self.shared.schur_time_s)
         self.linear = CondensedNewtonMatrix(self.shared.S, self.op, ln.c, self.stats,
                                             shared=self.shared)
@@ -463,24 +487,22 @@ class FastPath:
 
     # ------------------------------------------------- restriction / prolongation
     def _interior_modal(self, X):
-        n = self.n
-        d_c = X[:2 * n]
+        d_c = X[:self.nd]
         Y = self.op.interior_displacement_modal(d_c, self._Y_F)
         if self._E is not None:
-            Y += X[2 * n] * self._E
+            Y += X[self.nd] * self._E
         return Y
 
     def prolong(self, Xc) -> np.ndarray:
         """Full free displacement d of the condensed state Xc."""
         n = self.n
         Ui = self.op.interior_from_modal(self._interior_modal(Xc))
-        return np.concatenate([Xc[:n], Ui.ravel(), Xc[n:2 * n]])
+        return np.concatenate([Xc[:n], Ui.ravel(), Xc[n:self.nd]])
 
     def norm_bound(self, Xc) -> float:
         """An upper bound of ‖d‖ for the full displacement of Xc."""
-        n = self.n
-        d_c = Xc[:2 * n]
-        b = self.op.interior_norm_bound(d_c) + self._yF_bound + abs(Xc[2 * n]) * self._e_bound
+        d_c = Xc[:self.nd]
+        b = self.op.interior_norm_bound(d_c) + self._yF_bound + abs(Xc[self.nd]) * self._e_bound
         return float(np.sqrt(d_c @ d_c + b * b))
 
     def _modal_norm_bound(self, Y):
@@ -531,7 +553,7 @@ class FastPath:
             self._E = op.interior_solve_modal(G_i)
             rho = op.Kci_modal(self._E)
         else:
-            self._E, rho = None, np.zeros(2 * n)
+            self._E, rho = None, np.zeros(self.nd)
         self.eta = eta
         self.linear.set_interior(rho, eta)
         self.F_norm = float(np.linalg.norm(F))
@@ -543,7 +565,7 @@ class FastPath:
         Xc, report = self.step_solver.solve(Xc0, Fc, u_prev)
         if not report.converged:
             return X0.copy(), report
-        return np.concatenate([self.prolong(Xc), Xc[2 * n + 1:]]), report
+        return np.concatenate([self.prolong(Xc), Xc[self.nd + 1:]]), report
 
 
 @dataclass
