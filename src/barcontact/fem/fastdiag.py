@@ -116,6 +116,15 @@ class StripOperator:
         self.cu = np.searchsorted(self.nodes, self.w_nodes)
         # The natural end's row of the 1D matrices in x (halved diagonal), if any.
         nat = {"DN": [-1], "ND": [0], "DD": []}[pencil]
+        self._line_matrices(nat)
+        self._modes(nat)
+        self._interior()
+        self._absK_norm = None
+
+    def _line_matrices(self, nat):
+        """The 1D linear-element matrices: Ax, Mx on the u nodes (natural rows ``nat``),
+        Ax on the w nodes, My, Ay on the rows 0..ny."""
+        n, nx, ny, a, b = self.nx, self.cells, self.ny, self.a, self.b
         self.Ax_d = np.full(n, 2.0 / a)
         self.Ax_d[nat] = 1.0 / a
         self.Ax_o = -1.0 / a
@@ -133,10 +142,14 @@ class StripOperator:
         self.Ay_d = np.full(m, 2.0 / b)
         self.Ay_d[[0, -1]] = 1.0 / b
         self.Ay_o = -1.0 / b
+
+    def _modes(self, nat):
+        """θ_k, m_k, λ_k, s_k and the weights W of the u pencil (Ax, Mx)."""
+        n, nx, a = self.nx, self.cells, self.a
         # Modes of the pencil (Ax, Mx): Mx v_k = m_k W v_k, Ax v_k = ax_k W v_k with the
         # trapezoid weights W = diag(1, .., 1, 1/2), and Σᵢ Wᵢ sin²(θ_k i) = nx/2.
         k = np.arange(1, n + 1)
-        if pencil == "DD":
+        if self.pencil == "DD":
             self.theta = k * np.pi / nx
         else:
             self.theta = (2 * k - 1) * np.pi / (2 * nx)
@@ -151,6 +164,11 @@ class StripOperator:
         self._dense = n <= DENSE_TRANSFORM_MAX
         if self._dense:
             self._Sig = np.sin(np.outer(self._sine_index(), self.theta))  # Σ[i, k]
+
+    def _interior(self):
+        """The interior blocks T_k per mode, their factors and the corners of T_k⁻¹ that
+        S needs."""
+        n, ny, b = self.nx, self.ny, self.b
         # Interior blocks T_k (rows j = 1..ny): diagonal (nx, ny) and off-diagonal (nx,).
         E1, E6 = self.E1, self.E6
         lam = self.lam[:, None]
@@ -175,7 +193,6 @@ class StripOperator:
         self._z11 = np.einsum("kj,kj->k", self.Z1, self.Z1)
         self._z1n = np.einsum("kj,kj->k", self.Z1, self.Zn)
         self._znn = np.einsum("kj,kj->k", self.Zn, self.Zn)
-        self._absK_norm = None
 
     # ----------------------------------------------------------------- transforms
     def _sine_index(self):

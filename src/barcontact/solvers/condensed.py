@@ -56,11 +56,6 @@ _potrf = sla.lapack.dpotrf
 _potrs = sla.lapack.dpotrs
 
 
-@contextlib.contextmanager
-def _nothing():
-    yield
-
-
 @dataclass
 class NodeJacobian:
     """The contact part of the Newton matrix, per contact node i (condensed layout),
@@ -530,7 +525,7 @@ class FastPath:
         return float(np.linalg.norm(self.absK_apply(ref))), w_ref
 
     def solve(self, X0, F, u_prev) -> tuple[np.ndarray, NewtonReport]:
-        with single_blas_thread() if 2 * self.n <= SMALL_DENSE else _nothing():
+        with single_blas_thread() if 2 * self.n <= SMALL_DENSE else contextlib.nullcontext():
             return self._solve(X0, F, u_prev)
 
     def _solve(self, X0, F, u_prev):
@@ -596,7 +591,7 @@ class FastShared:
         t0 = time.perf_counter()
         grid, mat = disc.grid, disc.problem.material
         small = 2 * disc.grid.nx <= SMALL_DENSE
-        with single_blas_thread() if small else _nothing():
+        with single_blas_thread() if small else contextlib.nullcontext():
             op = StripOperator(grid.nx, grid.ny, grid.a, grid.b,
                                disc.problem.geometry.half_thickness, mat.E1, mat.E6,
                                fast_ends(disc.problem.supports))
