@@ -3,7 +3,7 @@
 :func:`run_to_dir` prepares and locks the OUTDIR (:mod:`barcontact.io.outdir`), solves
 the history with a checkpoint of results.h5/results.xdmf after every step
 (:class:`~barcontact.io.hdf5.ResultsWriter`), continues an interrupted run
-(``resume=True``), and finally writes summary.json and contact.csv
+(``resume=True``), and finally writes summary.json, contact.csv and history.csv
 (:mod:`barcontact.io.text`).  It prints nothing and never exits: failures are
 exceptions, a step that does not converge is ``outcome.converged == False``.
 """
@@ -23,7 +23,8 @@ from .hdf5 import (H5_NAME, XDMF_NAME, ResultsDamagedError, ResultsFileError, Re
                    current_environment, environment_differences, problem_to_dict,
                    read_environment, read_result, read_stored_config)
 from .outdir import OutdirError, check_output_name, prepare_outdir, resume_outdir
-from .text import CONTACT_NAME, SUMMARY_NAME, write_contact_csv, write_summary
+from .text import (CONTACT_NAME, HISTORY_NAME, SUMMARY_NAME, write_contact_csv,
+                   write_history_csv, write_summary)
 
 log = logging.getLogger("barcontact.run")
 
@@ -56,6 +57,9 @@ class RunOutcome:
         residual further): (final relative residual, floor).
     files : tuple of str
         The files written in OUTDIR, by name (contact.csv only if a step converged).
+    warnings : tuple of str
+        The validity warnings of the whole history (``Result.warnings``), as in
+        summary.json.
     """
 
     result: Result
@@ -64,6 +68,7 @@ class RunOutcome:
     io_time_s: float
     floor_steps: tuple = ()
     files: tuple = ()
+    warnings: tuple = ()
 
     @property
     def converged(self) -> bool:
@@ -90,8 +95,12 @@ def run_to_dir(problem, outdir, *, config_text: str | None = None, resume: bool 
     """Solve ``problem`` into ``outdir`` as ``barcontact run`` does, without the CLI.
 
     Writes OUTDIR/results.h5 and results.xdmf after every converged step, then
-    summary.json and contact.csv (docs/results-format.md); OUTDIR carries the
-    barcontact marker and is locked by this process until the call returns.
+    summary.json, contact.csv and history.csv (docs/results-format.md); OUTDIR
+    carries the barcontact marker and is locked by this process until the call
+    returns.  history.csv is written at the end, and also when the call is
+    interrupted (KeyboardInterrupt, which the CLI makes of SIGTERM and SIGHUP too),
+    with the completed steps; a killed run has none, and ``resume`` writes it again
+    from results.h5.
 
     Parameters
     ----------
@@ -147,7 +156,7 @@ def run_to_dir(problem, outdir, *, config_text: str | None = None, resume: bool 
     >>> out = pathlib.Path(tmp.name) / "run"
     >>> outcome = run_to_dir(bc.Problem(mesh=bc.Mesh(16, 2)), out)
     >>> outcome.converged, outcome.files
-    (True, ('summary.json', 'contact.csv', 'results.h5', 'results.xdmf'))
+    (True, ('summary.json', 'contact.csv', 'history.csv', 'results.h5', 'results.xdmf'))
     >>> run_to_dir(bc.Problem(mesh=bc.Mesh(16, 2)), out, resume=True).resumed_from
     11
     >>> tmp.cleanup()
@@ -202,7 +211,11 @@ def _resumed(problem, out: Path, config_text: str | None) -> _Start:
 def _solve_and_write(problem, out: Path, st: _Start, on_step) -> RunOutcome:
     previous_time = st.acc.solve_time_s
     io_before = st.writer.io_time_s
-    result, io_run, floors = _solve(problem, st, on_step)
+    try:
+        result, io_run, floors = _solve(problem, st, on_step)
+    except KeyboardInterrupt:
+        _write_history_anyway(st.acc, out)
+        raise
     final = _merge(st.acc, result, previous_time, io_run)
     st.writer.finish(final)
     write_summary(final, out / SUMMARY_NAME)
@@ -210,10 +223,21 @@ def _solve_and_write(problem, out: Path, st: _Start, on_step) -> RunOutcome:
     if final.steps:
         write_contact_csv(final, out / CONTACT_NAME)
         files.append(CONTACT_NAME)
+    write_history_csv(final, out / HISTORY_NAME)
+    files.append(HISTORY_NAME)
     io_time = st.writer.io_time_s - io_before
     log.info("checkpoint I/O %.3f s (not counted in solve_time_s)", io_time)
     return RunOutcome(final, out, st.resumed_from, io_time, tuple(floors),
-                      tuple(files + [H5_NAME, XDMF_NAME]))
+                      tuple(files + [H5_NAME, XDMF_NAME]), tuple(final.warnings))
+
+
+def _write_history_anyway(acc: Result, out: Path) -> None:
+    """history.csv of the completed steps of an interrupted run; a failure to write
+    it must not hide the interrupt (``resume`` writes it again)."""
+    try:
+        write_history_csv(acc, out / HISTORY_NAME)
+    except Exception:  # noqa: BLE001 - the interrupt is what the caller must see
+        log.debug("history.csv not written after the interrupt", exc_info=True)
 
 
 def _solve(problem, st: _Start, on_step) -> tuple[Result, float, list]:

@@ -1,4 +1,4 @@
-"""The plain-text outputs: summary.json, contact.csv, and the one CSV writer.
+"""The plain-text outputs: summary.json, contact.csv, history.csv, and the one CSV writer.
 
 Every CSV file barcontact writes goes through :func:`write_csv` (or :func:`csv_text`
 when the caller writes the text itself), so that they all format numbers alike:
@@ -16,11 +16,12 @@ from typing import Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 
-from ..results import CONTACT_COLUMNS, Result
+from ..results import CONTACT_COLUMNS, HISTORY_COLUMNS, Result
 from .atomic import atomic_write_text
 
 SUMMARY_NAME = "summary.json"
 CONTACT_NAME = "contact.csv"
+HISTORY_NAME = "history.csv"
 
 
 def format_cell(value):
@@ -107,3 +108,27 @@ def write_contact_csv(result: Result, path: Path) -> None:
         return v if isinstance(v, str) else repr(float(v))
 
     write_csv(path, result.contact_rows(), CONTACT_COLUMNS, cell=cell)
+
+
+def history_rows(result: Result) -> list[dict]:
+    """The rows of history.csv: one dict per stored step, :meth:`Result.history`'s
+    columns as Python ints and floats."""
+    cols = result.history()
+    return [{k: v[i].item() for k, v in cols.items()} for i in range(len(result.steps))]
+
+
+def write_history_csv(result: Result, path: Path) -> None:
+    """Write history.csv: one row per stored (completed) step, atomically.
+
+    Parameters
+    ----------
+    result : Result
+        The run; with no stored step the file holds the header alone.
+    path : Path
+        Usually ``OUTDIR/history.csv``; columns
+        :data:`~barcontact.results.HISTORY_COLUMNS` (step; t in s; load factors;
+        total loads, forces and reactions in N/m per unit depth; tip deflection and
+        max penetration in m; node counts; Newton iterations), the values of
+        :meth:`Result.history` (docs/results-format.md).
+    """
+    write_csv(path, history_rows(result), tuple(HISTORY_COLUMNS))

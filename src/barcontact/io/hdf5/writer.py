@@ -24,7 +24,8 @@ from ...problem import Problem
 from ...results import Result, StepRecord
 from ..atomic import atomic_write_text, temp_file
 from ..checksums import seal
-from ..text import CONTACT_NAME, SUMMARY_NAME, write_contact_csv, write_summary
+from ..text import (CONTACT_NAME, HISTORY_NAME, SUMMARY_NAME, write_contact_csv,
+                    write_history_csv, write_summary)
 from ..xdmf import write_xdmf, xdmf_document, xdmf_step_grids
 from .environment import write_environment
 from .schema import FORMAT, FORMAT_VERSION, H5_NAME, XDMF_NAME, problem_to_dict, step_group_name
@@ -332,9 +333,10 @@ def write_result(result: Result, path, config_text: str | None = None) -> None:
 
 def write_outputs(result: Result, outdir, config_text: str | None = None) -> None:
     """Write the OUTDIR files of a finished Result as ``barcontact run`` leaves them:
-    results.h5, results.xdmf, contact.csv (if a step converged), then summary.json last,
-    each replaced atomically.  For runs made in Python (sweeps); ``barcontact run``
-    itself writes results.h5 step by step (:func:`barcontact.io.rundir.run_to_dir`).
+    results.h5, results.xdmf, contact.csv (if a step converged), history.csv, then
+    summary.json last, each replaced atomically.  For runs made in Python (sweeps);
+    ``barcontact run`` itself writes results.h5 step by step
+    (:func:`barcontact.io.rundir.run_to_dir`).
 
     Parameters
     ----------
@@ -351,5 +353,6 @@ def write_outputs(result: Result, outdir, config_text: str | None = None) -> Non
                [(int(n), float(t)) for n, t in zip(result.steps, result.times)])
     if result.steps:
         write_contact_csv(result, outdir / CONTACT_NAME)
+    write_history_csv(result, outdir / HISTORY_NAME)
     write_summary(result, outdir / SUMMARY_NAME)
 
