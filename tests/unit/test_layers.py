@@ -27,7 +27,7 @@ LAYERS = [
     ("solvers",),
     ("results",),
     ("stepping", "many"),
-    ("io", "plotting"),
+    ("io", "plotting", "plotting_history"),
     ("apps",),
     ("cli",),
 ]

@@ -6,7 +6,11 @@ Writes into OUTDIR:
 * ``deformed-stepN.png``: the deformed mesh with the traction arrows and the stick/slip
   colours (``plotting.plot_deformed``);
 * ``profiles-stepN.png``: pressure and tangential traction along x (``plot_profiles``);
-* ``status-map.png``: the status over x and time (``plot_status_map``).
+* ``status-map.png``: the status over x and time (``plot_status_map``);
+* ``load-displacement.png``: |total vertical load| against the tip deflection, per step
+  (``plotting_history.plot_load_displacement``);
+* ``forces.png``: normal force, friction force and the clamp reaction against t
+  (``plotting_history.plot_forces``), from ``Result.history()``.
 """
 
 from __future__ import annotations
@@ -26,7 +30,9 @@ def register(subparsers) -> None:
             "Read OUTDIR/results.h5 (written by 'barcontact run') and write, into OUTDIR, "
             "deformed-stepN.png (deformed mesh, traction arrows, stick/slip colours), "
             "profiles-stepN.png (pressure and traction along x) and status-map.png "
-            "(stick/slip zones over x and time). Nothing is solved. Works on the file of "
+            "(stick/slip zones over x and time), load-displacement.png (|total vertical "
+            "load| against the tip deflection, per step) and forces.png (normal and friction "
+            "force, clamp reaction against t). Nothing is solved. Works on the file of "
             "an unfinished or failed run too (its completed steps)."))
     p.add_argument("outdir", type=Path, metavar="OUTDIR", help="output directory of a run")
     p.add_argument("--step", type=int, default=None, metavar="N",
@@ -67,7 +73,7 @@ def cmd_plot(args) -> int:
     import matplotlib
 
     matplotlib.use("Agg")
-    from .. import plotting
+    from .. import plotting, plotting_history
     from ..io.atomic import save_figure
 
     written = []
@@ -75,7 +81,9 @@ def cmd_plot(args) -> int:
             (f"deformed-step{n}.png", lambda: plotting.plot_deformed(result, step=index,
                                                                      scale=args.scale)),
             (f"profiles-step{n}.png", lambda: plotting.plot_profiles(result, step=index)),
-            ("status-map.png", lambda: plotting.plot_status_map(result))):
+            ("status-map.png", lambda: plotting.plot_status_map(result)),
+            ("load-displacement.png", lambda: plotting_history.plot_load_displacement(result)),
+            ("forces.png", lambda: plotting_history.plot_forces(result))):
         fig = draw()
         path = args.outdir / name
         try:

@@ -21,10 +21,15 @@ def register(subparsers) -> None:
             "and write OUTDIR/summary.json (max_penetration, tip_deflection, n_stick, "
             "n_slip, n_separated, newton_iterations, converged, solve_time_s, bisections), "
             "OUTDIR/contact.csv (one row per bottom node at the final step: "
-            "x,w,u,gap,penetration,pressure,traction,status), OUTDIR/results.h5 (the whole "
+            "x,w,u,gap,penetration,pressure,traction,status), OUTDIR/history.csv (one row "
+            "per completed step: loads, tip deflection, contact and friction forces, clamp "
+            "reactions, status counts), OUTDIR/results.h5 (the whole "
             "history, written step by step; docs/results-format.md) and OUTDIR/results.xdmf "
             "(open it in ParaView). Exit code 2 on bad input, 3 if a step does not converge "
-            "(the completed steps stay in results.h5)."))
+            "(the completed steps stay in results.h5). Validity warnings (the bar starts "
+            "inside the foundation, |w| beyond the half-thickness, the bar sinks through a "
+            "too soft foundation) go to stderr, one line each, also with --quiet, and into "
+            "summary.json."))
     run.add_argument("config", type=Path, help="TOML config file")
     add_output_options(run, resume=True)
     run.set_defaults(handler=cmd_run)
@@ -68,6 +73,9 @@ def cmd_run(args) -> ExitCode:
         bar.close()
     if not args.quiet:
         _print_outcome(outcome, problem.solver.tolerance)
+    # A warning is about the numbers written, not progress: --quiet does not hide it.
+    for line in outcome.warnings:
+        print(f"barcontact: warning: {line}", file=sys.stderr)
     if not outcome.converged:
         print(f"barcontact: not converged: {outcome.result.message}", file=sys.stderr)
         return ExitCode.NO_CONVERGENCE
