@@ -231,7 +231,8 @@ def test_resume_warns_when_the_blas_configuration_differs(made, tmp_path):
     out = _copy(made, tmp_path)
     _partial(out, 2)
     rc, _, err = run_cli("run", made[1], "-o", out, "--resume", "-q")
-    assert rc == 0 and err == "", err  # same process, same configuration: silent
+    warned = json.loads((out / "summary.json").read_text())["warnings"]  # validity only
+    assert rc == 0 and err == "".join(f"barcontact: warning: {w}\n" for w in warned), err
     assert h5_numbers(out / "results.h5") == h5_numbers(made[0] / "results.h5")
 
     out = _copy(made, tmp_path, "other")
@@ -246,7 +247,9 @@ def test_resume_warns_when_the_blas_configuration_differs(made, tmp_path):
     rc, _, err = run_cli("run", made[1], "-o", out, "--resume", "-q")
     assert rc == 0, err
     lines = err.splitlines()
-    assert len(lines) == 1 and "BLAS/numpy configuration differs" in lines[0], err
+    warned = json.loads((out / "summary.json").read_text())["warnings"]  # then validity
+    assert lines[1:] == [f"barcontact: warning: {w}" for w in warned], err
+    assert len(lines) == 1 + len(warned) and "BLAS/numpy configuration differs" in lines[0], err
     assert "num_threads" in lines[0] and "numpy 1.0.0 -> " in lines[0], err
     back = bc.read_result(out / "results.h5")
     assert back.converged and back.steps == [1, 2, 3, 4]
