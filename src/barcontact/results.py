@@ -285,9 +285,9 @@ class Result:
     def history(self) -> dict[str, np.ndarray]:
         """The per-step history of the run, one entry per stored step.
 
-        The one computation behind ``history.csv`` (:func:`barcontact.io.text.
-        write_history_csv`) and the ``load-displacement.png`` and ``forces.png``
-        figures.  Forces are per unit depth (N/m) and signed along +x, +y (up).
+        The one computation behind history.csv (``io.text.write_history_csv``) and
+        the figures ``load-displacement.png`` and ``forces.png``.  Forces are per unit
+        depth (N/m) and signed along +x, +y (up).
 
         Returns
         -------
