@@ -29,7 +29,7 @@ LAYERS = [
     ("solvers",),
     ("results",),
     ("stepping", "many"),
-    ("io", "plotting"),
+    ("io", "plotting", "plotting_history"),
     ("apps",),
     ("cli",),
 ]

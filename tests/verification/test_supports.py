@@ -21,7 +21,7 @@ from barcontact.fem.fastdiag import StripOperator
 from barcontact.fem.grid import Grid
 from barcontact.io.hdf5 import problem_from_dict, problem_to_dict
 from barcontact.problem import (Contact, Friction, Geometry, Load, Material, Mesh, Model,
-                                Obstacle, Problem, SolverOptions, Supports, TimeGrid)
+                                Obstacle, Problem, Supports, TimeGrid)
 from barcontact.solvers.condensed import FastPath
 from barcontact.solvers.linalg import make_solver
 from barcontact.solvers.newton import StepSolver
