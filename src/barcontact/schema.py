@@ -381,7 +381,7 @@ def _name(key) -> str:
 
 
 
-def check_supports(supports: Supports) -> None:
+def check_supports(supports) -> None:
     """Refuse end supports that leave a rigid-body mode (K singular): ConfigError naming
     the free modes."""
     modes = supports.rigid_modes()
