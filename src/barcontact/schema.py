@@ -190,6 +190,24 @@ def _number_list() -> Field:
     return Field(check, accepted)
 
 
+def _increasing_pairs(key, v, accepted: str, first: str, num: Field) -> tuple:
+    """v as a tuple of ``[first, factor]`` pairs of numbers with ``first`` strictly
+    increasing: the shared check of load histories and load profiles."""
+    v = _plain(v)
+    if not isinstance(v, (list, tuple)) or len(v) < 1:
+        _fail(key, accepted, v)
+    pts = []
+    for k, pair in enumerate(v):
+        pair = _plain(pair)
+        if not isinstance(pair, (list, tuple)) or len(pair) != 2:
+            _fail(f"{key}[{k}]", f"a pair [{first}, factor]", pair)
+        pts.append(tuple(num.check(f"{key}[{k}]", c) for c in pair))
+    xs = [p[0] for p in pts]
+    if any(b <= a for a, b in zip(xs, xs[1:])):
+        _fail(key, accepted + f" ({first} is not strictly increasing)", v)
+    return tuple(pts)
+
+
 def _history() -> Field:
     accepted = '"ramp", "constant", or a list of [t, factor] pairs with t strictly increasing'
     num = _number()
@@ -197,19 +215,7 @@ def _history() -> Field:
     def check(key, v):
         if isinstance(v, str) and v in ("ramp", "constant"):
             return v
-        v = _plain(v)
-        if not isinstance(v, (list, tuple)) or len(v) < 1:
-            _fail(key, accepted, v)
-        pts = []
-        for k, pair in enumerate(v):
-            pair = _plain(pair)
-            if not isinstance(pair, (list, tuple)) or len(pair) != 2:
-                _fail(f"{key}[{k}]", "a pair [t, factor]", pair)
-            pts.append(tuple(num.check(f"{key}[{k}]", c) for c in pair))
-        ts = [p[0] for p in pts]
-        if any(b <= a for a, b in zip(ts, ts[1:])):
-            _fail(key, accepted + " (t is not strictly increasing)", v)
-        return tuple(pts)
+        return _increasing_pairs(key, v, accepted, "t", num)
 
     return Field(check, accepted)
 
@@ -219,19 +225,7 @@ def _profile() -> Field:
     num = _number()
 
     def check(key, v):
-        v = _plain(v)
-        if not isinstance(v, (list, tuple)) or len(v) < 1:
-            _fail(key, accepted, v)
-        pts = []
-        for k, pair in enumerate(v):
-            pair = _plain(pair)
-            if not isinstance(pair, (list, tuple)) or len(pair) != 2:
-                _fail(f"{key}[{k}]", "a pair [x, factor]", pair)
-            pts.append(tuple(num.check(f"{key}[{k}]", c) for c in pair))
-        xs = [p[0] for p in pts]
-        if any(b <= a for a, b in zip(xs, xs[1:])):
-            _fail(key, accepted + " (x is not strictly increasing)", v)
-        return tuple(pts)
+        return _increasing_pairs(key, v, accepted, "x", num)
 
     return Field(check, accepted)
 

@@ -276,10 +276,9 @@ def _read_step(rd: _Reader, name: str, res: Result, nx: int, ny: int) -> None:
     res.newton_iterations.append(int(rd.typed(label, g, "@newton_iterations", "int")))
     res.krylov_iterations.append(int(rd.typed(label, g, "@krylov_iterations", "int")))
     res.strategies.append(str(rd.typed(label, g, "@strategy", "str")))
-    if hasattr(res, "rounding_limited"):
-        res.rounding_limited.append(
-            bool(rd.typed(label, g, "@rounding_limited", "bool"))
-            if "@rounding_limited" in g else False)
+    # Files written before the flag existed lack it: their steps met the tolerance.
+    res.rounding_limited.append(bool(rd.typed(label, g, "@rounding_limited", "bool"))
+                                if "@rounding_limited" in g else False)
     res.residuals.append([float(v) for v in rd.typed(label, g, "residuals", "float array",
                                                      (None,))])
     res.active_set_changes.append(

@@ -178,7 +178,7 @@ def _newton_of(rec: StepRecord) -> dict:
     return {"iterations": rep.iterations, "krylov_iterations": rep.krylov_iterations,
             "strategy": rep.strategy, "residuals": list(rep.residuals),
             "active_set_changes": list(rep.active_set_changes),
-            "rounding_limited": bool(getattr(rep, "rounding_limited", False))}
+            "rounding_limited": bool(rep.rounding_limited)}
 
 
 def _write_run(f, result: Result) -> None:
@@ -472,7 +472,7 @@ def _newton_at(result: Result, k: int) -> dict:
             "krylov_iterations": result.krylov_iterations[k],
             "strategy": result.strategies[k], "residuals": result.residuals[k],
             "active_set_changes": result.active_set_changes[k],
-            "rounding_limited": bool(getattr(result, "rounding_limited", [False] * (k + 1))[k])}
+            "rounding_limited": bool(result.rounding_limited[k])}
 
 
 def _bisections_at(result: Result, step: int) -> list[dict]:
