@@ -108,3 +108,14 @@ def default_signals() -> None:
 
     for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
         signal.signal(sig, signal.SIG_DFL)
+
+
+def assert_products_match(op, K: np.ndarray, seed: int) -> None:
+    """A fast-diagonalised operator's products with K and |K|, and its bound of ‖|K|‖₂,
+    against the assembled (dense) K, on one random vector."""
+    x = np.random.default_rng(seed).standard_normal(K.shape[0])
+    Kx = K @ x
+    assert np.abs(op.K_apply(x) - Kx).max() <= 1e-13 * np.abs(Kx).max()
+    ax = np.abs(K) @ np.abs(x)
+    assert np.abs(op.absK_apply(np.abs(x)) - ax).max() <= 1e-13 * ax.max()
+    assert op.absK_norm() >= np.linalg.norm(np.abs(K), 2) * (1 - 1e-12)

@@ -17,6 +17,8 @@ from barcontact.problem import (Contact, Friction, Geometry, Load, Material, Mes
                                 Problem, SolverOptions, TimeGrid)
 from barcontact.stepping import Discretization
 
+from runhelpers import assert_products_match
+
 PLANAR = Obstacle(kind="planar", level=-0.1)
 CIRCULAR = Obstacle(kind="circular", center=(0.5, -1.0), radius=0.9)
 
@@ -35,13 +37,8 @@ def _operator(nx, ny, dense, monkeypatch, geometry=Geometry(), material=Material
 def test_operators_match_assembled_K(nx, ny, dense, monkeypatch):
     disc, op = _operator(nx, ny, dense, monkeypatch, Geometry(2.0, 0.1), Material(2e3, 0.25))
     K = disc.K.toarray()
-    rng = np.random.default_rng(nx + ny)
-    x = rng.standard_normal(K.shape[0])
-    Kx = K @ x
-    assert np.abs(op.K_apply(x) - Kx).max() <= 1e-13 * np.abs(Kx).max()
-    ax = np.abs(K) @ np.abs(x)
-    assert np.abs(op.absK_apply(np.abs(x)) - ax).max() <= 1e-13 * ax.max()
-    assert op.absK_norm() >= np.linalg.norm(np.abs(K), 2) * (1 - 1e-12)
+    assert_products_match(op, K, seed=nx + ny)
+    rng = np.random.default_rng(nx + ny + 1)
     np.testing.assert_allclose(op.diagonal_bottom_u(), np.diag(K)[disc.line.uf], rtol=1e-14)
     # Discretization's r uses the same diagonal as the assembled K.
     c, r = disc.line.c, disc.line.r

@@ -27,6 +27,8 @@ from barcontact.solvers.linalg import make_solver
 from barcontact.solvers.newton import StepSolver
 from barcontact.stepping import Discretization, uses_fast_path
 
+from runhelpers import assert_products_match
+
 ROOT = Path(__file__).resolve().parents[2]
 KINDS = ("clamped", "simple", "free")
 FAST = {("clamped", "free"): "DN", ("free", "clamped"): "ND", ("clamped", "clamped"): "DD"}
@@ -172,13 +174,8 @@ def test_fast_operators_match_assembled_K(supports, nx, ny, dense, monkeypatch):
     n = op.nx
     assert n == disc.contact_nodes.size
     K = disc.K.toarray()
-    rng = np.random.default_rng(nx + ny)
-    x = rng.standard_normal(K.shape[0])
-    Kx = K @ x
-    assert np.abs(op.K_apply(x) - Kx).max() <= 1e-13 * np.abs(Kx).max()
-    ax = np.abs(K) @ np.abs(x)
-    assert np.abs(op.absK_apply(np.abs(x)) - ax).max() <= 1e-13 * ax.max()
-    assert op.absK_norm() >= np.linalg.norm(np.abs(K), 2) * (1 - 1e-12)
+    assert_products_match(op, K, seed=nx + ny)
+    rng = np.random.default_rng(nx + ny + 1)
     np.testing.assert_allclose(op.diagonal_bottom_u(), np.diag(K)[disc.line.uf], rtol=1e-14)
     kappa = disc.problem.solver.augmentation
     np.testing.assert_allclose(disc.line.r * disc.line.c / kappa, np.diag(K)[disc.line.uf],

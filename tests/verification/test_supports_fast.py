@@ -20,6 +20,8 @@ from barcontact.solvers.linalg import make_solver
 from barcontact.solvers.newton import StepSolver
 from barcontact.stepping import Discretization, fast_path_applies
 
+from runhelpers import assert_products_match
+
 MIXED = {("clamped", "simple"): "DS", ("simple", "clamped"): "SD"}
 IDS = ["-".join(s) for s in MIXED]
 
@@ -50,13 +52,8 @@ def test_fast_operators_match_assembled_K(supports, nx, ny, dense, monkeypatch):
     np.testing.assert_array_equal(op.w_nodes, disc.contact_nodes)
     np.testing.assert_array_equal(op.nodes[op.cu], disc.contact_nodes)
     K = disc.K.toarray()
-    rng = np.random.default_rng(nx + ny)
-    x = rng.standard_normal(K.shape[0])
-    Kx = K @ x
-    assert np.abs(op.K_apply(x) - Kx).max() <= 1e-13 * np.abs(Kx).max()
-    ax = np.abs(K) @ np.abs(x)
-    assert np.abs(op.absK_apply(np.abs(x)) - ax).max() <= 1e-13 * ax.max()
-    assert op.absK_norm() >= np.linalg.norm(np.abs(K), 2) * (1 - 1e-12)
+    assert_products_match(op, K, seed=nx + ny)
+    rng = np.random.default_rng(nx + ny + 1)
     # The condensed line: every free bottom u (the contact nodes' and the simple end's),
     # then every free w.
     cu = np.arange(n)
