@@ -12,7 +12,12 @@ Conventions (paper §5, Figs 5-10):
   scale (``scale=1``), and the axes label says which;
 * the arrows are the interface tractions exerted by the bar on the foundation, that is
   (−ξ_i, −p_i) at bottom node i (the foundation pushes the bar with (+ξ_i, +p_i), see
-  docs/solver.md), drawn from the deformed contact surface;
+  docs/solver.md; p_i ≥ 0 in compression, so the arrows point into the foundation),
+  drawn from the deformed contact surface; the nodal force on the foundation is c_i
+  times that, with c_i the law weight of :meth:`Result.law_weights`;
+* on fine meshes only every k-th grid line (at most :data:`MAX_MESH_COLUMNS` columns
+  and :data:`MAX_MESH_ROWS` rows, the outline always) and every k-th arrow (at most
+  :data:`MAX_ARROWS`) are drawn, so that the figure stays readable when small;
 * stick, slip and separated nodes have the colours of :data:`STATUS_COLORS`.
 
 Examples
@@ -47,8 +52,11 @@ MESH_COLOR = "#4d4d4d"
 #: Above this height/width ratio of the data the axes stop being equal (the bar sank
 #: far into a soft foundation); the label then says the axes are not to scale.
 MAX_EQUAL_ASPECT = 1.0
-#: Margins of a figure that :func:`plot_deformed` makes itself (fractions of the figure).
-_LEFT, _RIGHT, _BOTTOM, _TOP = 0.07, 0.985, 0.12, 0.92
+#: Margins (inches) of a figure that :func:`plot_deformed` makes itself: the bottom one
+#: holds the tick labels and the two-line footer (the x label), the top one the title.
+_LEFT_IN, _RIGHT_IN, _BOTTOM_IN, _TOP_IN = 0.6, 0.15, 0.72, 0.3
+#: At most this many grid columns / rows / traction arrows are drawn (every k-th one).
+MAX_MESH_COLUMNS, MAX_MESH_ROWS, MAX_ARROWS = 40, 12, 60
 
 
 def new_figure(figsize, layout="constrained") -> Figure:
@@ -175,7 +183,8 @@ def legend_handles(include_obstacle: bool = True) -> list:
 
 
 def plot_deformed(result, step: int = -1, scale: float = 1.0, ax: Axes | None = None,
-                  title: str | None = None) -> Figure:
+                  title: str | None = None, figsize: tuple[float, float] | None = None
+                  ) -> Figure:
     """The deformed bar at a stored step, the foundation and the contact tractions.
 
     Draws the deformed mesh, the obstacle y = Ψ(x), and the interface traction arrows
@@ -193,10 +202,14 @@ def plot_deformed(result, step: int = -1, scale: float = 1.0, ax: Axes | None = 
     scale : float
         Magnification of the displacements (1 = true scale).
     ax : matplotlib.axes.Axes, optional
-        Draw into these axes (for multi-panel figures).  Without it a new 10-inch-wide
-        figure is made, whose height fits the equal-aspect view.
+        Draw into these axes (for multi-panel figures; the caller's layout must leave
+        room for the two-line x label).  Without it a new figure is made whose margins
+        (in inches) hold the title, the tick labels and the x label at any size.
     title : str, optional
         Axes title; by default :func:`default_title`.
+    figsize : (float, float), optional
+        Size (inches) of the new figure, when ``ax`` is not given.  By default 10 inches
+        wide with a height that fits the equal-aspect view.
 
     Returns
     -------
@@ -214,9 +227,9 @@ def plot_deformed(result, step: int = -1, scale: float = 1.0, ax: Axes | None = 
     own = ax is None
     if own:
         # Fixed margins: a layout engine would cost more than the drawing itself.
-        fig = new_figure((10.0, 4.0), layout=None)
-        fig.subplots_adjust(left=_LEFT, right=_RIGHT, bottom=_BOTTOM, top=_TOP)
+        fig = new_figure(figsize or (10.0, 4.0), layout=None)
         ax = fig.add_subplot()
+        _set_margins(fig)
     X, Y = _deformed_nodes(result, idx, scale)
     _draw_mesh(ax, X, Y)
     view = _View.around(result.problem, X, Y)
@@ -225,11 +238,24 @@ def plot_deformed(result, step: int = -1, scale: float = 1.0, ax: Axes | None = 
         view.ymin = min(view.ymin, tip)
     lo, hi, equal = _frame(ax, view)
     _label(ax, result, step, idx, scale, equal, key_txt, title)
-    ax.legend(handles=legend_handles(view.finite.any()), fontsize=7, loc="upper center",
-              ncol=5, framealpha=0.85, handlelength=1.6, columnspacing=1.2)
-    if own and equal:
+    if own and equal and figsize is None:
         _fit_height(ax.figure, (hi - lo) / view.width)
+    _legend(ax, legend_handles(view.finite.any()), own)
     return ax.figure
+
+
+def _legend(ax, handles: list, own: bool) -> None:
+    """One row above the bar; in a figure of its own whose equal-aspect axes leave the
+    right part empty (a wide, low figure), a column there instead, not over the bar."""
+    kw = dict(handles=handles, fontsize=7, framealpha=0.85, handlelength=1.6)
+    if own:
+        ax.apply_aspect()
+        pos = ax.get_position()
+        if pos.x1 < 0.65:
+            ax.legend(loc="center left", bbox_to_anchor=(1.02, 0.5), borderaxespad=0.0,
+                      ncol=2 if ax.figure.get_figheight() < 3.0 else 1, **kw)
+            return
+    ax.legend(loc="upper center", ncol=5, columnspacing=1.2, **kw)
 
 
 def _deformed_nodes(result, idx: int, scale: float) -> tuple[np.ndarray, np.ndarray]:
@@ -241,11 +267,19 @@ def _deformed_nodes(result, idx: int, scale: float) -> tuple[np.ndarray, np.ndar
     return x[None, :] + scale * u, y[:, None] + scale * (np.asarray(v[idx]) if v else w[None, :])
 
 
+def _every(n: int, most: int) -> np.ndarray:
+    """Indices 0, k, 2k, ... of n items, the last one included: at most ``most`` + 1."""
+    k = max(1, int(np.ceil((n - 1) / max(most - 1, 1))))
+    idx = np.arange(0, n, k)
+    return idx if idx[-1] == n - 1 else np.append(idx, n - 1)
+
+
 def _draw_mesh(ax, X, Y) -> None:
-    """Every grid row and column, the outline heavier."""
-    segs = [np.column_stack([X[j], Y[j]]) for j in range(X.shape[0])]
-    segs += [np.column_stack([X[:, i], Y[:, i]]) for i in range(X.shape[1])]
-    lw = 0.35 if X.shape[1] > 40 else 0.6
+    """The grid rows and columns (every k-th on fine meshes), the outline heavier."""
+    rows, cols = _every(X.shape[0], MAX_MESH_ROWS), _every(X.shape[1], MAX_MESH_COLUMNS)
+    segs = [np.column_stack([X[j], Y[j]]) for j in rows]
+    segs += [np.column_stack([X[:, i], Y[:, i]]) for i in cols]
+    lw = 0.45 if len(cols) < X.shape[1] else 0.6
     ax.add_collection(LineCollection(segs, colors=MESH_COLOR, linewidths=lw, zorder=2))
     outline = np.concatenate([np.column_stack([X[0], Y[0]]),
                               np.column_stack([X[:, -1], Y[:, -1]]),
@@ -314,11 +348,13 @@ def _draw_tractions(ax, result, idx: int, bx, by, base: float) -> tuple[str, flo
     mag = np.hypot(p, xi)
     fmax = float(mag.max()) if mag.size else 0.0
     active = (st != SEPARATED) & (mag > 0)
+    drawn = np.zeros_like(active)
+    drawn[_every(active.size, MAX_ARROWS)] = True  # on fine meshes, every k-th node
     tip = None
     if fmax > 0:
         k = 0.1 * base / fmax  # metres of arrow per unit of traction
         for code in (STICK, SLIP):
-            sel = active & (st == code)
+            sel = active & drawn & (st == code)
             if sel.any():
                 ax.quiver(bx[sel], by[sel], -k * xi[sel], -k * p[sel], color=STATUS_COLORS[code],
                           angles="xy", scale_units="xy", scale=1.0, width=0.0025,
@@ -327,7 +363,8 @@ def _draw_tractions(ax, result, idx: int, bx, by, base: float) -> tuple[str, flo
         if tips.size:
             tip = float(tips.min())
         ref = _nice(fmax)
-        key_txt = f"arrow {ref * k:.3g} m = {ref:g} {pressure_unit(result)}"
+        key_txt = (f"arrows: traction on the foundation (−ξ_i, −p_i), p_i ≥ 0 "
+                   f"compressive; {ref * k:.3g} m = {ref:g} {pressure_unit(result)}")
     else:
         key_txt = "no contact traction"
     for code in (SEPARATED, STICK, SLIP):
@@ -369,20 +406,28 @@ def _label(ax, result, step: int, idx: int, scale: float, equal: bool, key_txt: 
     n_stick = int(np.count_nonzero(st == STICK))
     n_slip = int(np.count_nonzero(st == SLIP))
     n_sep = int(np.count_nonzero(st == SEPARATED))
-    ax.set_xlabel(f"x (m)   [{note}; {key_txt}]\nstick {n_stick}, slip {n_slip}, separated "
-                  f"{n_sep}; max penetration {max(float(np.max(-w - result.gap)), 0.0):.3g} m",
+    # The footer: two lines that fit 10 inches at 8 pt (the bottom margin holds them).
+    ax.set_xlabel(f"x (m)   [{note}; stick {n_stick}, slip {n_slip}, separated {n_sep}; max "
+                  f"penetration {max(float(np.max(-w - result.gap)), 0.0):.3g} m]\n{key_txt}",
                   fontsize=8)
     ax.set_ylabel("y (m)", fontsize=8)
     ax.tick_params(labelsize=7)
     ax.set_title(default_title(result, step) if title is None else title, fontsize=9)
 
 
+def _set_margins(fig) -> None:
+    """Margins of the figure's size in inches, so that nothing is clipped at any size."""
+    w, h = fig.get_size_inches()
+    fig.subplots_adjust(left=min(_LEFT_IN / w, 0.3), right=max(1.0 - _RIGHT_IN / w, 0.7),
+                        bottom=min(_BOTTOM_IN / h, 0.45), top=max(1.0 - _TOP_IN / h, 0.55))
+
+
 def _fit_height(fig, ratio: float) -> None:
     """Fit the figure height to equal-aspect axes of height/width ``ratio`` (no white bands)."""
-    width_in = fig.get_figwidth() * (_RIGHT - _LEFT)
-    height = float(np.clip(width_in * ratio + 1.25, 2.8, 9.0))
+    width_in = fig.get_figwidth() - _LEFT_IN - _RIGHT_IN
+    height = float(np.clip(width_in * ratio + _BOTTOM_IN + _TOP_IN + 0.15, 2.8, 9.0))
     fig.set_figheight(height)
-    fig.subplots_adjust(bottom=0.8 / height, top=1.0 - 0.4 / height)
+    _set_margins(fig)
 
 
 def plot_profiles(result, step: int = -1) -> Figure:

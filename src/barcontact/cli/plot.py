@@ -1,12 +1,17 @@
-"""``barcontact plot OUTDIR [--step N] [--scale S]``: redraw the figures of a run from
-OUTDIR/results.h5, without solving anything.
+"""``barcontact plot OUTDIR [--step N | --all] [--scale S] [--format F] [--out DIR]``:
+redraw the figures of a run from OUTDIR/results.h5, without solving anything.
 
-Writes into OUTDIR:
+Writes into DIR (default OUTDIR), in the format F (png, pdf or svg; default png):
 
-* ``deformed-stepN.png``: the deformed mesh with the traction arrows and the stick/slip
+* ``deformed-stepN.F``: the deformed mesh with the traction arrows and the stick/slip
   colours (``plotting.plot_deformed``);
-* ``profiles-stepN.png``: pressure and tangential traction along x (``plot_profiles``);
-* ``status-map.png``: the status over x and time (``plot_status_map``).
+* ``profiles-stepN.F``: pressure and tangential traction along x (``plot_profiles``);
+* ``status-map.F``: the status over x and time (``plot_status_map``).
+
+With ``--all`` the deformed and profile figures are drawn for every stored step, named
+with the zero-padded step number (``deformed-step0003.png``) so that they sort in time
+order.  DIR is created when missing; in an existing DIR only the figures are written
+(replacing figures of the same name), nothing is deleted.
 """
 
 from __future__ import annotations
@@ -17,36 +22,76 @@ from pathlib import Path
 
 log = logging.getLogger(__name__)
 
+#: The figure formats ``--format`` accepts (matplotlib back ends without a display).
+FORMATS = ("png", "pdf", "svg")
+
 
 def register(subparsers) -> None:
     """Add the ``plot`` subcommand."""
     p = subparsers.add_parser(
         "plot", help="redraw the figures of a run from OUTDIR/results.h5",
         description=(
-            "Read OUTDIR/results.h5 (written by 'barcontact run') and write, into OUTDIR, "
-            "deformed-stepN.png (deformed mesh, traction arrows, stick/slip colours), "
-            "profiles-stepN.png (pressure and traction along x) and status-map.png "
+            "Read OUTDIR/results.h5 (written by 'barcontact run') and write, into OUTDIR "
+            "(or --out DIR), deformed-stepN.png (deformed mesh, traction arrows, stick/slip "
+            "colours), profiles-stepN.png (pressure and traction along x) and status-map.png "
             "(stick/slip zones over x and time). Nothing is solved. Works on the file of "
             "an unfinished or failed run too (its completed steps)."))
     p.add_argument("outdir", type=Path, metavar="OUTDIR", help="output directory of a run")
-    p.add_argument("--step", type=int, default=None, metavar="N",
-                   help="nominal time step to draw, 1..steps (default: the last stored)")
+    which = p.add_mutually_exclusive_group()
+    which.add_argument("--step", type=int, default=None, metavar="N",
+                       help="nominal time step to draw, 1..steps (default: the last stored)")
+    which.add_argument("--all", action="store_true",
+                       help="draw every stored step (files deformed-stepNNNN.F, "
+                            "profiles-stepNNNN.F)")
     p.add_argument("--scale", type=float, default=1.0, metavar="S",
                    help="displacement magnification of the deformed mesh (default 1)")
+    p.add_argument("--format", choices=FORMATS, default="png",
+                   help="figure file format (default png)")
+    p.add_argument("--out", type=Path, default=None, metavar="DIR",
+                   help="write the figures into DIR (created if missing; default OUTDIR)")
     p.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
     p.set_defaults(handler=cmd_plot)
 
 
 def cmd_plot(args) -> int:
+    """Run ``barcontact plot`` with the parsed ``args``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        ``outdir``, ``step`` (int or None), ``all``, ``scale``, ``format``, ``out``
+        (Path or None) and ``quiet``.
+
+    Returns
+    -------
+    int
+        ``ExitCode.OK``; bad input raises ``UsageError`` (exit code 2).
+    """
     from .common import ExitCode, UsageError
-    from ..io.hdf5 import H5_NAME, ResultsDamagedError, ResultsFileError, read_result
 
     if not math.isfinite(args.scale) or args.scale <= 0:
         raise UsageError(f"--scale: expected a finite number > 0, got {args.scale!r}")
-    h5 = args.outdir / H5_NAME
+    result = _read(args.outdir)
+    steps = _chosen_steps(result, args)
+    out = _out_dir(args.out if args.out is not None else args.outdir)
+    written = [_save(draw, out / name) for name, draw in _figures(result, steps, args)]
+    if not args.quiet:
+        print("wrote " + ", ".join(str(p) for p in written))
+    return ExitCode.OK
+
+
+def _read(outdir: Path):
+    """The Result in OUTDIR/results.h5; UsageError for a sweep, a missing or bad file."""
+    from .common import UsageError
+    from ..io.hdf5 import H5_NAME, ResultsDamagedError, ResultsFileError, read_result
+
+    h5 = outdir / H5_NAME
+    if not h5.is_file() and (outdir / "sweep.json").is_file():
+        raise UsageError(f"{outdir} is a sweep; plot one of its runs: barcontact plot "
+                         f"{outdir}/runs/<id>")
     if not h5.is_file():
         raise UsageError(f"plot: {h5} not found; run 'barcontact run CONFIG -o "
-                         f"{args.outdir}' first")
+                         f"{outdir}' first")
     try:
         result = read_result(h5)
     except ResultsDamagedError as exc:  # its message is complete: "results: ... damaged"
@@ -55,44 +100,55 @@ def cmd_plot(args) -> int:
         raise UsageError(f"plot: cannot read {h5}: {exc}") from None
     if not result.steps:
         raise UsageError(f"plot: {h5} holds no completed step")
+    return result
+
+
+def _chosen_steps(result, args) -> list[int]:
+    """The nominal steps to draw: all, the one of --step, or the last stored."""
+    from .common import UsageError
+
+    if args.all:
+        return list(result.steps)
     if args.step is None:
-        n = result.steps[-1]
-    elif args.step in result.steps:
-        n = args.step
-    else:
-        raise UsageError(f"--step: expected a stored step {result.steps[0]}..{result.steps[-1]}"
-                         f", got {args.step}")
-    index = result.steps.index(n)  # plotting takes an index into the stored steps
+        return [result.steps[-1]]
+    if args.step in result.steps:
+        return [args.step]
+    raise UsageError(f"--step: expected a stored step {result.steps[0]}..{result.steps[-1]}"
+                     f", got {args.step}")
 
-    import matplotlib
 
-    matplotlib.use("Agg")
+def _out_dir(out: Path) -> Path:
+    """``out``, created when missing; UsageError when it is not a usable directory."""
+    from .common import UsageError
+
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UsageError(f"--out: cannot use {out} ({exc.strerror or exc})") from None
+    if not out.is_dir():
+        raise UsageError(f"--out: {out} is not a directory")
+    return out
+
+
+def _figures(result, steps: list[int], args):
+    """(file name, function drawing the figure) for every figure to write."""
     from .. import plotting
+
+    ext, many = args.format, args.all
+    for n in steps:
+        index = result.steps.index(n)  # plotting takes an index into the stored steps
+        tag = f"{n:04d}" if many else f"{n}"
+        yield (f"deformed-step{tag}.{ext}",
+               lambda i=index: plotting.plot_deformed(result, step=i, scale=args.scale))
+        yield f"profiles-step{tag}.{ext}", lambda i=index: plotting.plot_profiles(result, step=i)
+    yield f"status-map.{ext}", lambda: plotting.plot_status_map(result)
+
+
+def _save(draw, path: Path) -> Path:
+    """Draw a figure and write it to ``path`` atomically; returns ``path``."""
     from ..io.atomic import save_figure
 
-    written = []
-    for name, draw in (
-            (f"deformed-step{n}.png", lambda: plotting.plot_deformed(result, step=index,
-                                                                     scale=args.scale)),
-            (f"profiles-step{n}.png", lambda: plotting.plot_profiles(result, step=index)),
-            ("status-map.png", lambda: plotting.plot_status_map(result))):
-        fig = draw()
-        path = args.outdir / name
-        try:
-            save_figure(fig, path, dpi=150)  # replaces a symlink there, never follows it
-        finally:
-            _close(fig)
-        written.append(path)
-        log.info("wrote %s", path)
-    if not args.quiet:
-        print("wrote " + ", ".join(str(p) for p in written))
-    return ExitCode.OK
-
-
-def _close(fig) -> None:
-    try:
-        import matplotlib.pyplot as plt
-
-        plt.close(fig)
-    except Exception:  # figures made without pyplot need no closing
-        pass
+    # The figures are bare (no pyplot): nothing to close; the dpi only affects rasters.
+    save_figure(draw(), path, dpi=150)  # replaces a symlink there, never follows it
+    log.info("wrote %s", path)
+    return path

@@ -31,8 +31,9 @@ LOCK = ".barcontact.lock"
 #: barcontact's temporaries (:func:`barcontact.io.atomic.temp_file`, older ``.name.tmp``).
 TEMPORARIES = (".*.tmp",)
 _FIGURES = ("*.png", "*.pdf", "*.svg")
-_RUN_FILES = ("summary.json", "contact.csv", "results.h5", "results.xdmf",
-              "deformed-step*.png", "profiles-step*.png", "status-map.png")
+_RUN_FILES = ("summary.json", "contact.csv", "results.h5", "results.xdmf", "contact.xdmf",
+              *(f"{fig}.{ext}" for fig in ("deformed-step*", "profiles-step*", "status-map")
+                for ext in ("png", "pdf", "svg")))
 #: Per command, the paths (relative to OUTDIR, ``fnmatch`` patterns; ``/`` separates
 #: levels) that it or ``barcontact plot`` writes; directories end in ``/``.
 WRITES = {
