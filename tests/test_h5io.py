@@ -167,7 +167,7 @@ def test_file_is_readable_after_sigkill_at_any_moment(tmp_path):
                 np.testing.assert_array_equal(res.u[i], base * (i + 1))
                 assert res.newton_iterations[i] == i + 1
         # the XDMF lists only steps that are in the file (it is written just after)
-        listed = (out / "results.xdmf").read_text().count('GridType="Uniform"') // 2
+        listed = (out / "results.xdmf").read_text().count('GridType="Uniform"')
         assert listed in (k - 1, k) if k else listed == 0
 
 

@@ -62,8 +62,8 @@ def test_outputs_leave_no_temporaries_and_are_readable_by_others(tmp_path):
     assert run_cli("run", cfg, "-o", out, "-q")[0] == 0
     names = sorted(p.name for p in out.iterdir())
     # the marker and the lock file of the OUTDIR, then the outputs; no temporaries
-    assert names == [".barcontact-output", ".barcontact.lock", "contact.csv", "results.h5",
-                     "results.xdmf", "summary.json"]
+    assert names == [".barcontact-output", ".barcontact.lock", "contact.csv", "contact.xdmf",
+                     "results.h5", "results.xdmf", "summary.json"]
     umask = os.umask(0)
     os.umask(umask)
     for p in out.iterdir():

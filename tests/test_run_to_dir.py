@@ -15,7 +15,7 @@ from barcontact.io import OutdirError, OutputError, RunOutcome, run_to_dir
 from barcontact.io.outdir import read_marker
 from barcontact.results import result_differences
 
-FILES = ["contact.csv", "results.h5", "results.xdmf", "summary.json"]
+FILES = ["contact.csv", "contact.xdmf", "results.h5", "results.xdmf", "summary.json"]
 
 
 def _same_outputs(a, b):

@@ -1,4 +1,4 @@
-"""results.xdmf: a time series over results.h5 that an XDMF reader (meshio's
+"""results.xdmf and contact.xdmf: time series over results.h5 that an XDMF reader (meshio's
 TimeSeriesReader; ParaView is not installable here) opens, with the values of the Result.
 """
 
@@ -28,19 +28,6 @@ def out(tmp_path_factory):
     return tmp / "out"
 
 
-def _only(out, keep: str):
-    """A copy of results.xdmf beside it that holds only the temporal collection ``keep``
-    (meshio's reader reads one collection: the last)."""
-    tree = ET.parse(out / "results.xdmf")
-    dom = tree.getroot().find("Domain")
-    for g in list(dom):
-        if g.get("Name") != keep:
-            dom.remove(g)
-    path = out / f"only-{keep}.xdmf"
-    tree.write(path)
-    return path
-
-
 def test_bar_series_reads_back_the_result(out):
     res = bc.read_result(out / "results.h5")
     grid = Grid(res.problem.geometry, res.problem.mesh)
@@ -65,7 +52,7 @@ def test_bar_series_reads_back_the_result(out):
 def test_contact_series_reads_back_the_result(out):
     res = bc.read_result(out / "results.h5")
     assert np.any(np.isinf(res.gap)), "the circular obstacle leaves nodes without obstacle"
-    with meshio.xdmf.TimeSeriesReader(_only(out, "contact")) as reader:
+    with meshio.xdmf.TimeSeriesReader(out / "contact.xdmf") as reader:  # unmodified file
         points, cells = reader.read_points_cells()
         np.testing.assert_array_equal(points[:, 0], res.x)
         np.testing.assert_array_equal(points[:, 1], -res.problem.geometry.half_thickness)
@@ -90,9 +77,10 @@ def test_contact_series_reads_back_the_result(out):
 def test_every_data_item_matches_its_dataset(out):
     """What ParaView's reader checks and meshio does not: each DataItem's Dimensions,
     NumberType and Precision agree with the HDF5 dataset it names."""
-    root = ET.parse(out / "results.xdmf").getroot()
-    assert root.tag == "Xdmf" and root.get("Version") == "3.0"
-    items = root.iter("DataItem")
+    roots = [ET.parse(out / name).getroot() for name in ("contact.xdmf", "results.xdmf")]
+    for root in roots:
+        assert root.tag == "Xdmf" and root.get("Version") == "3.0"
+    items = [item for root in roots for item in root.iter("DataItem")]
     kinds = {"f": "Float", "i": "Int", "u": "UInt"}
     n = 0
     with h5py.File(out / "results.h5", "r") as f:
@@ -105,8 +93,9 @@ def test_every_data_item_matches_its_dataset(out):
             assert int(item.get("Precision")) == ds.dtype.itemsize, path
             n += 1
     assert n == 4 * ((2 + 6) + (2 + 2))  # per step: contact, then bar: topology, geometry, attributes
-    # each step grid carries its time, both collections are temporal
-    for coll in root.find("Domain"):
+    # each step grid carries its time, each file holds one temporal collection
+    assert [len(root.find("Domain")) for root in roots] == [1, 1]
+    for coll in (root.find("Domain")[0] for root in roots):
         assert coll.get("CollectionType") == "Temporal"
         assert [float(g.find("Time").get("Value")) for g in coll] == pytest.approx(
             [0.275, 0.55, 0.825, 1.1])

@@ -19,6 +19,7 @@ from typing import Callable
 
 from .._version import __version__
 from ..results import Result, StepRecord
+from .xdmf import CONTACT_XDMF
 from .hdf5 import (H5_NAME, XDMF_NAME, ResultsDamagedError, ResultsFileError, ResultsWriter,
                    current_environment, environment_differences, problem_to_dict,
                    read_environment, read_result, read_stored_config)
@@ -147,7 +148,7 @@ def run_to_dir(problem, outdir, *, config_text: str | None = None, resume: bool 
     >>> out = pathlib.Path(tmp.name) / "run"
     >>> outcome = run_to_dir(bc.Problem(mesh=bc.Mesh(16, 2)), out)
     >>> outcome.converged, outcome.files
-    (True, ('summary.json', 'contact.csv', 'results.h5', 'results.xdmf'))
+    (True, ('summary.json', 'contact.csv', 'results.h5', 'results.xdmf', 'contact.xdmf'))
     >>> run_to_dir(bc.Problem(mesh=bc.Mesh(16, 2)), out, resume=True).resumed_from
     11
     >>> tmp.cleanup()
@@ -213,7 +214,7 @@ def _solve_and_write(problem, out: Path, st: _Start, on_step) -> RunOutcome:
     io_time = st.writer.io_time_s - io_before
     log.info("checkpoint I/O %.3f s (not counted in solve_time_s)", io_time)
     return RunOutcome(final, out, st.resumed_from, io_time, tuple(floors),
-                      tuple(files + [H5_NAME, XDMF_NAME]))
+                      tuple(files + [H5_NAME, XDMF_NAME, CONTACT_XDMF]))
 
 
 def _solve(problem, st: _Start, on_step) -> tuple[Result, float, list]:

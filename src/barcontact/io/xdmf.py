@@ -1,8 +1,13 @@
-"""results.xdmf: the XDMF 3 time series that lets ParaView open results.h5.
+"""results.xdmf and contact.xdmf: the XDMF 3 time series that let ParaView, meshio and
+other XDMF readers open results.h5.
 
-Two temporal collections, ``contact`` (the bottom line, a Polyline grid) and ``bar``
-(the quadrilateral mesh); every value is a reference into the HDF5 file, so the XDMF
-text depends only on the mesh size and the (step, time) list.
+One time series (one temporal collection) per file and mesh, because most readers take
+a single collection per file (meshio's ``TimeSeriesReader`` and ``meshio convert`` read
+one): ``results.xdmf`` holds ``bar`` (the quadrilateral mesh: displacement, stress) and
+``contact.xdmf`` holds ``contact`` (the bottom line, a Polyline grid: displacement, gap,
+penetration, pressure, traction, status).  Every value is a reference into the HDF5 file,
+so the XDMF text depends only on the mesh size and the (step, time) list.  A time is
+written as ``repr(float)`` of t_n = n T / N, so that 0.3 is written "0.3".
 """
 
 from __future__ import annotations
@@ -10,6 +15,11 @@ from __future__ import annotations
 from pathlib import Path
 
 from .atomic import atomic_write_text
+
+#: The file of the bar's time series (the name of :data:`barcontact.io.hdf5.XDMF_NAME`).
+BAR_XDMF = "results.xdmf"
+#: The file of the contact line's time series, beside results.xdmf.
+CONTACT_XDMF = "contact.xdmf"
 
 
 def _escape(text: str) -> str:
@@ -78,8 +88,29 @@ def xdmf_step_grids(h5_name: str, nx: int, ny: int, n: int, t: float) -> tuple[s
     return line, bar
 
 
+def xdmf_series(name: str, grids: list[str]) -> str:
+    """The XDMF document of one time series: the per-step grids of one mesh.
+
+    Parameters
+    ----------
+    name : str
+        The name of the temporal collection (``"bar"`` or ``"contact"``).
+    grids : list of str
+        That mesh's step grids from :func:`xdmf_step_grids`, in time order.
+
+    Returns
+    -------
+    str
+        The whole XDMF 3 text, with one temporal collection.
+    """
+    return ('<?xml version="1.0"?>\n<Xdmf Version="3.0">\n  <Domain>\n'
+            f'    <Grid Name="{name}" GridType="Collection" CollectionType="Temporal">\n'
+            + "".join(grids) + "    </Grid>\n  </Domain>\n</Xdmf>\n")
+
+
 def xdmf_document(contact: list[str], bar: list[str]) -> str:
-    """The XDMF document around the per-step grids of :func:`xdmf_step_grids`.
+    """Both time series in one document (the layout of results.xdmf before contact.xdmf
+    existed; readers that take one collection read only the last, the bar's).
 
     Parameters
     ----------
@@ -100,9 +131,9 @@ def xdmf_document(contact: list[str], bar: list[str]) -> str:
             + "".join(bar) + "    </Grid>\n  </Domain>\n</Xdmf>\n")
 
 
-def xdmf_text(h5_name: str, nx: int, ny: int, steps: list[tuple[int, float]]) -> str:
-    """The XDMF 3 document of a results file: two temporal collections, ``contact``
-    (the bottom line, a Polyline grid) and ``bar`` (the quadrilateral mesh).
+def xdmf_text(h5_name: str, nx: int, ny: int, steps: list[tuple[int, float]],
+              mesh: str = "bar") -> str:
+    """The XDMF 3 document of one time series of a results file.
 
     Parameters
     ----------
@@ -112,24 +143,46 @@ def xdmf_text(h5_name: str, nx: int, ny: int, steps: list[tuple[int, float]]) ->
         The mesh: elements along x and through the thickness.
     steps : list of (int, float)
         The stored steps: (step number, time in s).
+    mesh : {"bar", "contact"}
+        The time series: the bar (results.xdmf) or the contact line (contact.xdmf).
 
     Returns
     -------
     str
         The whole XDMF text.
     """
-    grids = [xdmf_step_grids(h5_name, nx, ny, n, t) for n, t in steps]
-    return xdmf_document([g[0] for g in grids], [g[1] for g in grids])
+    which = {"contact": 0, "bar": 1}[mesh]
+    grids = [xdmf_step_grids(h5_name, nx, ny, n, t)[which] for n, t in steps]
+    return xdmf_series(mesh, grids)
 
 
-def write_xdmf(path, h5_name: str, nx: int, ny: int, steps: list[tuple[int, float]]) -> None:
-    """Write :func:`xdmf_text` to ``path`` atomically.
+def write_series(path, contact: list[str], bar: list[str]) -> None:
+    """Write the two time series: the bar's to ``path`` and the contact line's to
+    :data:`CONTACT_XDMF` beside it, each atomically (contact first: results.xdmf,
+    the file a user opens, is then never ahead of its companion).
 
     Parameters
     ----------
     path : path-like
-        The XDMF file (usually ``OUTDIR/results.xdmf``).
+        The bar's XDMF file (usually ``OUTDIR/results.xdmf``).
+    contact, bar : list of str
+        The step grids of :func:`xdmf_step_grids`, in time order.
+    """
+    path = Path(path)
+    atomic_write_text(path.with_name(CONTACT_XDMF), xdmf_series("contact", contact))
+    atomic_write_text(path, xdmf_series("bar", bar))
+
+
+def write_xdmf(path, h5_name: str, nx: int, ny: int, steps: list[tuple[int, float]]) -> None:
+    """Write the bar's series to ``path`` and the contact line's to contact.xdmf beside
+    it (:func:`write_series`).
+
+    Parameters
+    ----------
+    path : path-like
+        The bar's XDMF file (usually ``OUTDIR/results.xdmf``).
     h5_name, nx, ny, steps
         As for :func:`xdmf_text`.
     """
-    atomic_write_text(Path(path), xdmf_text(h5_name, nx, ny, steps))
+    grids = [xdmf_step_grids(h5_name, nx, ny, n, t) for n, t in steps]
+    write_series(path, [g[0] for g in grids], [g[1] for g in grids])

@@ -20,23 +20,45 @@ def _positions(ax, xs_raw: list) -> tuple[dict, bool]:
     return {x: float(labels.index(cell(x))) for x in xs_raw}, False
 
 
+#: A numeric axis becomes logarithmic when its positive values span more than this ratio.
+LOG_SPAN = 100.0
+
+
+def _log_worthy(values) -> bool:
+    """True when every value is a positive number and they span more than two decades."""
+    nums = [v for v in values if isinstance(v, (int, float)) and not isinstance(v, bool)]
+    if not nums or len(nums) != len(values) or min(nums) <= 0:
+        return False
+    return max(nums) / min(nums) > LOG_SPAN
+
+
 def _panel(ax, ok: list, keys: list[str], key: str, metric: str) -> None:
     """One parameter's panel: the runs that agree in every other swept value are
-    joined by a line."""
+    joined by a line, labelled by those values in the legend."""
     xs_raw = [swept_value(run.problem, key) for run, _ in ok]
     pos, numeric = _positions(ax, xs_raw)
+    others = [k for k in keys if k != key]
     series: dict[tuple, list] = {}
     for (run, row), x in zip(ok, xs_raw):
-        other = tuple(cell(swept_value(run.problem, k)) for k in keys if k != key)
+        other = tuple(cell(swept_value(run.problem, k)) for k in others)
         series.setdefault(other, []).append((pos[x], row[metric]))
-    for pts in series.values():
+    for other, pts in series.items():
         pts.sort()
-        ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", ms=3, lw=0.8, alpha=0.8)
-    if numeric and xs_raw and min(xs_raw) > 0 and max(xs_raw) / min(xs_raw) >= 100:
+        label = ", ".join(f"{k} = {v}" for k, v in zip(others, other)) or metric
+        ax.plot([p[0] for p in pts], [p[1] for p in pts], "o-", ms=3, lw=0.8, alpha=0.8,
+                label=label)
+    if numeric and _log_worthy(xs_raw):
         ax.set_xscale("log")
+    if _log_worthy([row[metric] for _, row in ok]):
+        ax.set_yscale("log")
     ax.set_xlabel(key)
     ax.set_ylabel(f"{metric} (m)")
     ax.grid(alpha=0.3)
+    if series:
+        # Beyond a dozen series the legend would hide the curves: name the first ones.
+        handles, labels = ax.get_legend_handles_labels()
+        ax.legend(handles[:12], labels[:12], fontsize=6,
+                  title=f"{len(series)} series" if len(series) > 12 else None)
 
 
 def plot_sweep(table: SweepTable, path: Path, metric: str = "max_penetration") -> None:

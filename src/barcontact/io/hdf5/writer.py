@@ -22,10 +22,10 @@ from ..._version import __version__
 from ...fem.grid import Grid
 from ...problem import Problem
 from ...results import Result, StepRecord
-from ..atomic import atomic_write_text, temp_file
+from ..atomic import temp_file
 from ..checksums import seal
 from ..text import CONTACT_NAME, SUMMARY_NAME, write_contact_csv, write_summary
-from ..xdmf import write_xdmf, xdmf_document, xdmf_step_grids
+from ..xdmf import CONTACT_XDMF, write_series, write_xdmf, xdmf_step_grids
 from .environment import write_environment
 from .schema import FORMAT, FORMAT_VERSION, H5_NAME, XDMF_NAME, problem_to_dict, step_group_name
 
@@ -180,7 +180,7 @@ class _Replace:
 
 
 class ResultsWriter:
-    """Writes OUTDIR/results.h5 and OUTDIR/results.xdmf step by step.
+    """Writes OUTDIR/results.h5, OUTDIR/results.xdmf and contact.xdmf step by step.
 
     ``ResultsWriter(outdir, problem, x, y, gap, config_text)`` creates both files with
     no steps; ``append(rec)`` adds one converged step; ``finish(result)`` records how the
@@ -238,8 +238,7 @@ class ResultsWriter:
         self._grids.append(xdmf_step_grids(H5_NAME, self.grid.nx, self.grid.ny, n, t))
 
     def _write_xdmf(self) -> None:
-        atomic_write_text(self.xdmf, xdmf_document([g[0] for g in self._grids],
-                                                   [g[1] for g in self._grids]))
+        write_series(self.xdmf, [g[0] for g in self._grids], [g[1] for g in self._grids])
 
     @classmethod
     def from_result(cls, outdir, result: Result, config_text: str | None,
@@ -277,7 +276,7 @@ def remove_stale_temporaries(outdir) -> list[Path]:
     process's temporaries have the same names.  Superseded by
     :func:`barcontact.io.outdir.remove_temporaries`, which the lock holder calls."""
     gone = []
-    for name in (H5_NAME, XDMF_NAME, "summary.json", "contact.csv"):
+    for name in (H5_NAME, XDMF_NAME, CONTACT_XDMF, "summary.json", "contact.csv"):
         for tmp in Path(outdir).glob(f".{name}.*.tmp"):
             tmp.unlink(missing_ok=True)
             gone.append(tmp)
@@ -332,7 +331,8 @@ def write_result(result: Result, path, config_text: str | None = None) -> None:
 
 def write_outputs(result: Result, outdir, config_text: str | None = None) -> None:
     """Write the OUTDIR files of a finished Result as ``barcontact run`` leaves them:
-    results.h5, results.xdmf, contact.csv (if a step converged), then summary.json last,
+    results.h5, results.xdmf and contact.xdmf, contact.csv (if a step converged), then
+    summary.json last,
     each replaced atomically.  For runs made in Python (sweeps); ``barcontact run``
     itself writes results.h5 step by step (:func:`barcontact.io.rundir.run_to_dir`).
 
