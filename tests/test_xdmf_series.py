@@ -73,7 +73,7 @@ def test_every_step_converts_to_vtu_through_the_time_series_reader(out, tmp_path
 def test_meshio_read_cannot_open_a_temporal_collection(out):
     """Pins the limit that the previous test works around: if a meshio release lifts it,
     ``meshio convert`` works on the files as they are and the docs should say so."""
-    with pytest.raises(meshio.ReadError):
+    with pytest.raises((meshio.ReadError, SystemExit)):  # meshio 5.3 exits
         meshio.read(out / "results.xdmf")
 
 
