@@ -125,6 +125,9 @@ class Result:
     failed_step: int | None = None
     message: str = ""
     last_residuals: list[float] = field(default_factory=list)
+    #: The globalisation stage of each of last_residuals (empty when not known: results.h5
+    #: does not store them); see NewtonReport.stages.
+    last_stages: list[str] = field(default_factory=list)
     solve_time_s: float = 0.0
     final_state: np.ndarray | None = None
 
@@ -187,6 +190,7 @@ class Result:
         self.failed_step = step
         self.message = f"step {step}: {report.message}"
         self.last_residuals = list(report.residuals[-5:])
+        self.last_stages = list(getattr(report, "stages", [])[-5:])
         self.bisections.extend({"step": step, **b} for b in bisections)
 
     # ------------------------------------------------------- stacked arrays
@@ -266,7 +270,8 @@ class Result:
         )
         if not self.converged:
             out.update(failed_step=self.failed_step, message=self.message,
-                       last_residuals=self.last_residuals)
+                       last_residuals=labelled_residuals(self.last_residuals,
+                                                         self.last_stages))
         out["rounding_limited_steps"] = [n for n, f in zip(self.steps, self.rounding_limited) if f]
         out["max_relative_residual"] = max((r[-1] for r in self.residuals if r), default=None)
         return out
@@ -347,10 +352,48 @@ def _same(a, b) -> bool:
     return type(a) is type(b) and a == b
 
 
+def labelled_residuals(residuals: list[float], stages: list[str]) -> list:
+    """summary.json's ``last_residuals``: [{"stage": s, "residual": r}, ...] when every
+    residual's globalisation stage is known, else the bare numbers (as files written
+    before the stages existed hold them).
+
+    Parameters
+    ----------
+    residuals : list of float
+        Relative residuals ‖G‖/scale (dimensionless), oldest first.
+    stages : list of str
+        Their stages (``"newton"``, ``"damped"``, ``"smaller-r"``, ``"continuation"``).
+
+    Returns
+    -------
+    list of dict or list of float
+    """
+    if len(stages) != len(residuals):
+        return list(residuals)
+    return [{"stage": s, "residual": r} for s, r in zip(stages, residuals)]
+
+
+def residual_values(last_residuals: list) -> list[float]:
+    """The numbers of a summary.json ``last_residuals``, in either form.
+
+    Parameters
+    ----------
+    last_residuals : list of float or list of dict
+        As :func:`labelled_residuals` writes it, or the bare numbers of older files.
+
+    Returns
+    -------
+    list of float
+        The relative residuals, oldest first.
+    """
+    return [float(v["residual"] if isinstance(v, dict) else v) for v in last_residuals]
+
+
 def result_differences(a: Result, b: Result, ignore=("solve_time_s",)) -> list[str]:
     """The fields in which two Results differ, bit for bit (an empty list when equal).
 
-    ``solve_time_s`` is a wall-clock time and is ignored by default.
+    ``solve_time_s`` is a wall-clock time and is ignored by default; ``last_stages`` is
+    compared only when both Results know them (a Result read from results.h5 does not).
     """
     import dataclasses
 
@@ -366,6 +409,8 @@ def result_differences(a: Result, b: Result, ignore=("solve_time_s",)) -> list[s
         elif name == "problem":
             if va != vb:
                 out.append(name)
+        elif name == "last_stages" and not (va and vb):
+            continue  # results.h5 keeps no stages: empty means unknown, not different
         elif not _same(va, vb):
             out.append(name)
     return out

@@ -336,6 +336,7 @@ def _advance(solver: StepSolver, disc: Discretization, X, t_prev, t_next, depth_
         converged=rep2.converged,
         iterations=sum(r.iterations for r in parts),
         residuals=report.residuals + rep1.residuals + rep2.residuals,
+        stages=report.stages + rep1.stages + rep2.stages,
         active_set_changes=report.active_set_changes + rep1.active_set_changes + rep2.active_set_changes,
         krylov_iterations=sum(r.krylov_iterations for r in parts),
         strategy="bisection", message=rep2.message,

@@ -282,6 +282,7 @@ def _merge(acc: Result, result: Result, previous_time: float, io_run: float) -> 
     return dataclasses.replace(
         acc, converged=result.converged, failed_step=result.failed_step,
         message=result.message, last_residuals=list(result.last_residuals),
+        last_stages=list(result.last_stages),
         bisections=acc.bisections + failed,
         final_state=result.final_state if result.final_state is not None else acc.final_state,
         solve_time_s=previous_time + max(result.solve_time_s - io_run, 0.0))

@@ -21,6 +21,7 @@ and only when all of that fails does the caller (``stepping.py``) bisect the ste
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -28,6 +29,8 @@ import scipy.sparse as sp
 
 from ..contact.laws import friction_projection, normal_pressure
 from .linalg import LinearSolverError
+
+log = logging.getLogger(__name__)
 
 EPS = np.finfo(float).eps
 #: The rounding floor is ROUNDING × ε × (the magnitudes summed in G): a few ε per term of
@@ -92,6 +95,11 @@ class NewtonReport:
         Newton iterations (linear solves) over all globalisation stages.
     residuals : list of float
         ‖G‖ / scale at each iterate tested, dimensionless.
+    stages : list of str
+        The globalisation stage of each entry of ``residuals`` (same length):
+        ``"newton"`` (full steps), ``"damped"`` (line search), ``"smaller-r"`` (smaller
+        augmentation, and its polish at the nominal r) or ``"continuation"`` (λ_nc
+        continuation); see :func:`stage_of`.
     active_set_changes : list of int
         Contact nodes whose status changed at each accepted Newton step.
     krylov_iterations : int
@@ -116,6 +124,7 @@ class NewtonReport:
     converged: bool
     iterations: int = 0
     residuals: list[float] = field(default_factory=list)
+    stages: list[str] = field(default_factory=list)
     active_set_changes: list[int] = field(default_factory=list)
     krylov_iterations: int = 0
     strategy: str = "newton"
@@ -123,6 +132,34 @@ class NewtonReport:
     rounding_limited: bool = False
     floor: float = 0.0
     precision_limited: bool = False
+
+
+def stage_of(strategy: str) -> str:
+    """The short stage label of a :attr:`NewtonReport.strategy`.
+
+    Parameters
+    ----------
+    strategy : str
+        ``"newton"``, ``"damped newton"``, ``"newton, r x F"`` or ``"lambda continuation"``.
+
+    Returns
+    -------
+    str
+        ``"newton"``, ``"damped"``, ``"smaller-r"`` or ``"continuation"`` (the strategy
+        itself for anything else).
+    """
+    if strategy.startswith("newton, r x"):
+        return "smaller-r"
+    return {"damped newton": "damped", "lambda continuation": "continuation"}.get(
+        strategy, strategy)
+
+
+def _record_residual(report: NewtonReport, value: float) -> None:
+    """Append one relative residual with its stage (logged at debug level)."""
+    report.residuals.append(value)
+    report.stages.append(stage_of(report.strategy))
+    log.debug("Newton %s: iterate %d, relative residual %.3e", report.strategy,
+              len(report.residuals), value)
 
 
 class StepSolver:
@@ -364,7 +401,7 @@ class StepSolver:
                 # An overflowing load or state would make every relative test pass.
                 report.message = "non-finite residual or load (overflow in the data?)"
                 return X, False
-            report.residuals.append(float(np.sqrt(2.0 * theta) / scale))
+            _record_residual(report, float(np.sqrt(2.0 * theta) / scale))
             if self.converged(theta, scale, floor, report, X):
                 return X, True
             ev = self.evaluate(X, *args, want_jacobian=True)
@@ -390,7 +427,7 @@ class StepSolver:
                     return X, False
                 seen.add(key)
         scale, floor = self.scales(X, F, stiffness)
-        report.residuals.append(float(np.sqrt(2.0 * theta) / scale))
+        _record_residual(report, float(np.sqrt(2.0 * theta) / scale))
         if self.converged(theta, scale, floor, report, X):
             return X, True
         report.message = f"no convergence in {max_iterations} iterations"
