@@ -241,7 +241,23 @@ def plot_deformed(result, step: int = -1, scale: float = 1.0, ax: Axes | None = 
     if own and equal and figsize is None:
         _fit_height(ax.figure, (hi - lo) / view.width)
     _legend(ax, legend_handles(view.finite.any()), own)
+    if own:
+        _fit_footer(ax)
     return ax.figure
+
+
+def _fit_footer(ax) -> None:
+    """Shrink the x label (the footer, centred under the axes) until it fits the figure
+    width: a narrow figure would clip it at the sides."""
+    fig, label = ax.figure, ax.xaxis.label
+    ax.apply_aspect()
+    pos = ax.get_position()
+    centre = 0.5 * (pos.x0 + pos.x1) * fig.bbox.width
+    # 0.94: the extent measured before the first draw comes out a few per cent short.
+    room = 0.94 * 2.0 * min(centre, fig.bbox.width - centre)  # pixels
+    width = label.get_window_extent(fig.canvas.get_renderer()).width
+    if width > room:
+        label.set_fontsize(label.get_fontsize() * room / width)
 
 
 def _legend(ax, handles: list, own: bool) -> None:

@@ -52,6 +52,8 @@ def cmd_run(args) -> ExitCode:
     problem = parse_config_text(text, str(args.config), Path(args.config).parent)
     if args.resume and args.overwrite:
         raise UsageError("--resume and --overwrite exclude each other")
+    if args.resume and _nothing_to_resume(args.output, problem, args.quiet):
+        return ExitCode.OK
     total = problem.time.steps
     bar = Progress(total, label="step", enabled=not args.quiet and sys.stderr.isatty(),
                    lines=args.verbose > 0)
@@ -72,6 +74,18 @@ def cmd_run(args) -> ExitCode:
         print(f"barcontact: not converged: {outcome.result.message}", file=sys.stderr)
         return ExitCode.NO_CONVERGENCE
     return ExitCode.OK
+
+
+def _nothing_to_resume(out: Path, problem, quiet: bool) -> bool:
+    """True (after saying so) when OUTDIR already holds the whole run: nothing is rewritten."""
+    from ..io.complete import completed_run
+
+    if completed_run(out, problem) is None:
+        return False
+    if not quiet:
+        n = problem.time.steps
+        print(f"{out}: the run is complete ({n}/{n} steps); nothing to do")
+    return True
 
 
 def _print_outcome(outcome, tolerance: float) -> None:

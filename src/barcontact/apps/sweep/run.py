@@ -249,8 +249,9 @@ def run_sweep(config_path: Path, sets: list[str], *, zip_: bool = False, outdir:
         OUTDIR: new, empty, a sweep to replace (``overwrite``) or to continue (``resume``:
         re-run only its missing or failed runs).
     workers, scheduler : int, str, optional
-        Worker processes of a LocalCluster (default: the number of cores; 1 solves in
-        this process, without Dask), or the address of an existing Dask cluster.
+        Worker processes of a LocalCluster (default: :func:`auto_workers`, serial for a
+        small sweep, else the number of cores; 1 solves in this process, without Dask),
+        or the address of an existing Dask cluster.
     shared_output : bool
         With ``scheduler``: the workers write runs/<id>/ themselves.
     chunk_size, verbose : int
@@ -272,7 +273,8 @@ def run_sweep(config_path: Path, sets: list[str], *, zip_: bool = False, outdir:
     """
     sweep = plan(config_path, sets, zip_)
     out, record = Path(outdir), manifest(config_path, sweep)
-    workers = _check_options(out, workers, scheduler, resume, overwrite)
+    workers = _check_options(out, workers, scheduler, resume, overwrite, sweep.runs,
+                             shared_output)
     resuming = resume and out.exists()
     lock = _open_for_resume(out, record) if resuming else None
     try:
@@ -294,12 +296,79 @@ def run_sweep(config_path: Path, sets: list[str], *, zip_: bool = False, outdir:
             _release(lock)
 
 
+#: Serial cost (s) of one run per grid node and time step, and per run (writing its
+#: files), measured with benchmarks/sweep_crossover.py (docs/sweeps.md).
+RUN_COST_PER_NODE_STEP_S = 4.0e-6
+RUN_FIXED_COST_S = 0.04
+#: Without --workers, a sweep whose runs are estimated to cost less than this (s) in
+#: all, serially, runs serially: starting a LocalCluster and its worker processes costs
+#: more than the parallel solving saves (docs/sweeps.md).
+AUTO_SERIAL_BELOW_S = 6.0
+
+
+def estimated_serial_seconds(runs: list[SweepRun]) -> float:
+    """The estimated wall time (s) of solving ``runs`` one after the other.
+
+    Parameters
+    ----------
+    runs : list of SweepRun
+        The runs, each with its problem (mesh, time steps).
+
+    Returns
+    -------
+    float
+        Σ (RUN_COST_PER_NODE_STEP_S × nodes × steps + RUN_FIXED_COST_S), s.
+    """
+    total = 0.0
+    for run in runs:
+        mesh, steps = run.problem.mesh, run.problem.time.steps
+        nodes = (mesh.nx + 1) * (mesh.ny + 1)
+        total += RUN_COST_PER_NODE_STEP_S * nodes * steps + RUN_FIXED_COST_S
+    return total
+
+
+def auto_workers(runs: list[SweepRun], cores: int | None = None) -> int:
+    """The default number of workers: 1 (serial, no Dask) when the sweep is too small
+    for a LocalCluster to pay off, or Dask is not installed; else the number of cores.
+
+    Parameters
+    ----------
+    runs : list of SweepRun
+        The runs of the sweep.
+    cores : int, optional
+        The cores to use (default ``os.cpu_count()``).
+
+    Returns
+    -------
+    int
+        1 when there is one core or one run, or :func:`estimated_serial_seconds` is below
+        :data:`AUTO_SERIAL_BELOW_S`; else ``cores``.
+    """
+    cores = cores or os.cpu_count() or 1
+    if cores == 1 or len(runs) <= 1 or estimated_serial_seconds(runs) < AUTO_SERIAL_BELOW_S:
+        return 1
+    try:
+        import_distributed()
+    except SweepError:
+        log.info("sweep: Dask is not installed; running serially")
+        return 1
+    return cores
+
+
 def _check_options(out: Path, workers: int | None, scheduler: str | None, resume: bool,
-                   overwrite: bool) -> int:
+                   overwrite: bool, runs: list[SweepRun] = (),
+                   shared_output: bool = False) -> int:
     """The checks after the plan's and before OUTDIR's (SweepError); returns the
-    number of workers."""
+    number of workers (:func:`auto_workers` when not given)."""
     if resume and overwrite:
         raise SweepError("--resume and --overwrite exclude each other")
+    if shared_output and scheduler is None:
+        raise SweepError("--shared-output needs --scheduler (the local workers always "
+                         "write OUTDIR themselves)")
+    if workers is None and scheduler is None:
+        workers = auto_workers(list(runs))
+        log.info("sweep: %d worker(s) chosen for an estimated %.1f s of serial work",
+                 workers, estimated_serial_seconds(list(runs)))
     workers = workers if workers is not None else (os.cpu_count() or 1)
     if not (scheduler is None and workers == 1):
         import_distributed()  # the hint before anything is written
