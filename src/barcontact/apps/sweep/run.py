@@ -303,7 +303,7 @@ RUN_FIXED_COST_S = 0.04
 #: Without --workers, a sweep whose runs are estimated to cost less than this (s) in
 #: all, serially, runs serially: starting a LocalCluster and its worker processes costs
 #: more than the parallel solving saves (docs/sweeps.md).
-AUTO_SERIAL_BELOW_S = 6.0
+AUTO_SERIAL_BELOW_S = 8.0
 
 
 def estimated_serial_seconds(runs: list[SweepRun]) -> float:
