@@ -6,6 +6,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from .hdf5 import H5_NAME, XDMF_NAME, ResultsFileError, problem_to_dict, read_result
+from .outdir import check_output_name, read_marker
 from .xdmf import CONTACT_XDMF
 
 #: The files a finished run leaves (besides results.h5); if one is missing, resuming
@@ -27,10 +28,19 @@ def completed_run(out, problem):
     Returns
     -------
     Result or None
-        None also when the file cannot be read or holds another problem: resuming then
-        reports why, with the details.
+        None also when OUTDIR lacks the marker of a ``run``, or the file cannot be read
+        or holds another problem: resuming then reports why, with the details.
+
+    Raises
+    ------
+    OutdirError
+        The name cannot be used at all (as :func:`barcontact.io.outdir.check_output_name`).
     """
     out = Path(out)
+    check_output_name(out)
+    marker = read_marker(out) if out.is_dir() and not out.is_symlink() else None
+    if marker is None or marker.get("command") != "run":
+        return None
     if not (out / H5_NAME).is_file() or not all((out / n).is_file() for n in _FINISHED_FILES):
         return None
     try:
