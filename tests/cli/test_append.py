@@ -44,7 +44,8 @@ def _same_outputs(a, b):
     assert (a / "contact.csv").read_bytes() == (b / "contact.csv").read_bytes()
     assert summary_numbers(a / "summary.json") == summary_numbers(b / "summary.json")
     assert h5_numbers(a / "results.h5") == h5_numbers(b / "results.h5")
-    assert (a / "results.xdmf").read_text() == (b / "results.xdmf").read_text()
+    for name in ("results.xdmf", "contact.xdmf"):
+        assert (a / name).read_text() == (b / name).read_text()
     assert not (a / ".results.h5.checkpoint").exists()
 
 
@@ -122,8 +123,9 @@ def test_every_stores_every_kth_step_and_the_last(tmp_path):
     for k, n in enumerate(stored.steps):
         np.testing.assert_array_equal(stored.u[k], whole.u[n - 1])
     assert out.result.steps == list(range(1, 11))  # in memory: every step
-    text = (tmp_path / "every" / "results.xdmf").read_text()
-    assert text.count('GridType="Uniform"') == 2 * 4
+    for name in ("results.xdmf", "contact.xdmf"):  # one grid per stored step in each
+        text = (tmp_path / "every" / name).read_text()
+        assert text.count('GridType="Uniform"') == 4
 
 
 def test_every_resumes_from_the_last_stored_step(tmp_path):
@@ -162,7 +164,7 @@ def test_fields_leave_out_derived_data(tmp_path):
     for k in ("u", "w", "pressure", "traction", "status", "penetration"):  # recomputed
         np.testing.assert_array_equal(getattr(a, k), getattr(b, k))
     assert b.stress.size == 0
-    text = (tmp_path / "few" / "results.xdmf").read_text()
+    text = "".join((tmp_path / "few" / n).read_text() for n in ("results.xdmf", "contact.xdmf"))
     assert "/displacement<" not in text and "/stress<" not in text and "/u" not in text
     assert "/pressure<" in text
     run_to_dir(_problem(), tmp_path / "few", resume=True)  # resumable

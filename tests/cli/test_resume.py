@@ -41,7 +41,8 @@ def _same_outputs(a, b):
     assert (a / "contact.csv").read_bytes() == (b / "contact.csv").read_bytes()
     assert summary_numbers(a / "summary.json") == summary_numbers(b / "summary.json")
     assert h5_numbers(a / "results.h5") == h5_numbers(b / "results.h5")
-    assert (a / "results.xdmf").read_text() == (b / "results.xdmf").read_text()
+    for name in ("results.xdmf", "contact.xdmf"):
+        assert (a / name).read_text() == (b / name).read_text()
 
 
 def test_kill_then_resume_equals_an_uninterrupted_run(tmp_path):

@@ -15,14 +15,16 @@ from barcontact.io import OutdirError, OutputError, RunOutcome, run_to_dir
 from barcontact.io.outdir import read_marker
 from barcontact.results import result_differences
 
-FILES = ["contact.csv", "history.csv", "results.h5", "results.xdmf", "summary.json"]
+FILES = ["contact.csv", "contact.xdmf", "history.csv", "results.h5", "results.xdmf",
+         "summary.json"]
 
 
 def _same_outputs(a, b):
     assert (a / "contact.csv").read_bytes() == (b / "contact.csv").read_bytes()
     assert summary_numbers(a / "summary.json") == summary_numbers(b / "summary.json")
     assert h5_numbers(a / "results.h5") == h5_numbers(b / "results.h5")
-    assert (a / "results.xdmf").read_text() == (b / "results.xdmf").read_text()
+    for name in ("results.xdmf", "contact.xdmf"):
+        assert (a / name).read_text() == (b / name).read_text()
 
 
 def _outputs(d):

@@ -44,7 +44,8 @@ def temp_file(path: Path) -> tuple[int, str]:
     raise FileExistsError(f"cannot create a temporary file beside {path}")
 
 
-def atomic_write(path: Path, write: Callable[[IO], object], binary: bool = False) -> None:
+def atomic_write(path: Path, write: Callable[[IO], object], binary: bool = False,
+                 sync: bool = True) -> None:
     """Call ``write(fh)`` on a new temporary file beside ``path``, then rename it over path.
 
     Parameters
@@ -57,6 +58,9 @@ def atomic_write(path: Path, write: Callable[[IO], object], binary: bool = False
     binary : bool
         Open the temporary in binary mode (else text, UTF-8 by the locale, no newline
         translation).
+    sync : bool
+        fsync the temporary before the rename (durable across a power failure).  False
+        for a file that is remade from others when lost (the XDMF of a running run).
 
     Returns
     -------
@@ -71,7 +75,8 @@ def atomic_write(path: Path, write: Callable[[IO], object], binary: bool = False
         with os.fdopen(fd, "wb" if binary else "w", **text_kw) as fh:
             write(fh)
             fh.flush()
-            os.fsync(fh.fileno())
+            if sync:
+                os.fsync(fh.fileno())
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
@@ -79,7 +84,7 @@ def atomic_write(path: Path, write: Callable[[IO], object], binary: bool = False
         raise
 
 
-def atomic_write_text(path: Path, text: str) -> None:
+def atomic_write_text(path: Path, text: str, sync: bool = True) -> None:
     """Write ``text`` to ``path`` atomically (:func:`atomic_write`), newlines as given.
 
     Parameters
@@ -88,8 +93,10 @@ def atomic_write_text(path: Path, text: str) -> None:
         The file to write.
     text : str
         Its whole content.
+    sync : bool
+        fsync before the rename (see :func:`atomic_write`).
     """
-    atomic_write(path, lambda fh: fh.write(text))
+    atomic_write(path, lambda fh: fh.write(text), sync=sync)
 
 
 def atomic_write_bytes(path: Path, data: bytes) -> None:

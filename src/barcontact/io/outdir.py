@@ -32,8 +32,10 @@ LOCK = ".barcontact.lock"
 TEMPORARIES = (".*.tmp",)
 _FIGURES = ("*.png", "*.pdf", "*.svg")
 _RUN_FILES = ("summary.json", "contact.csv", "history.csv", "results.h5", "results.xdmf",
-              ".results.h5.checkpoint", "deformed-step*.png", "profiles-step*.png",
-              "status-map.png", "load-displacement.png", "forces.png")
+              "contact.xdmf", ".results.h5.checkpoint",
+              *(f"{fig}.{ext}" for fig in ("deformed-step*", "profiles-step*", "status-map",
+                                           "load-displacement", "forces")
+                for ext in ("png", "pdf", "svg")))
 #: Per command, the paths (relative to OUTDIR, ``fnmatch`` patterns; ``/`` separates
 #: levels) that it or ``barcontact plot`` writes; directories end in ``/``.
 WRITES = {

@@ -19,6 +19,7 @@ from typing import Callable
 
 from .._version import __version__
 from ..results import Result, StepRecord
+from .xdmf import CONTACT_XDMF
 from .hdf5 import (CHECKPOINT_NAME, H5_NAME, XDMF_NAME, ResultsDamagedError, ResultsFileError,
                    ResultsWriter, current_environment, environment_differences,
                    problem_to_dict, read_environment, read_output_options, read_result,
@@ -161,7 +162,7 @@ def run_to_dir(problem, outdir, *, config_text: str | None = None, resume: bool 
     >>> out = pathlib.Path(tmp.name) / "run"
     >>> outcome = run_to_dir(bc.Problem(mesh=bc.Mesh(16, 2)), out)
     >>> outcome.converged, outcome.files
-    (True, ('summary.json', 'contact.csv', 'history.csv', 'results.h5', 'results.xdmf'))
+    (True, ('summary.json', 'contact.csv', 'history.csv', 'results.h5', 'results.xdmf', 'contact.xdmf'))
     >>> run_to_dir(bc.Problem(mesh=bc.Mesh(16, 2)), out, resume=True).resumed_from
     11
     >>> tmp.cleanup()
@@ -244,7 +245,7 @@ def _solve_and_write(problem, out: Path, st: _Start, on_step) -> RunOutcome:
     io_time = st.writer.io_time_s - io_before
     log.info("checkpoint I/O %.3f s (not counted in solve_time_s)", io_time)
     return RunOutcome(final, out, st.resumed_from, io_time, tuple(floors),
-                      tuple(files + [H5_NAME, XDMF_NAME]), tuple(final.warnings))
+                      tuple(files + [H5_NAME, XDMF_NAME, CONTACT_XDMF]), tuple(final.warnings))
 
 
 def _write_history_anyway(acc: Result, out: Path) -> None:
@@ -321,6 +322,7 @@ def _merge(acc: Result, result: Result, previous_time: float, io_run: float) -> 
     return dataclasses.replace(
         acc, converged=result.converged, failed_step=result.failed_step,
         message=result.message, last_residuals=list(result.last_residuals),
+        last_stages=list(result.last_stages),
         bisections=acc.bisections + failed,
         final_state=result.final_state if result.final_state is not None else acc.final_state,
         solve_time_s=previous_time + max(result.solve_time_s - io_run, 0.0))

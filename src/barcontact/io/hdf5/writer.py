@@ -41,7 +41,7 @@ from ..atomic import temp_file
 from ..checksums import seal
 from ..text import (CONTACT_NAME, HISTORY_NAME, SUMMARY_NAME, write_contact_csv,
                     write_history_csv, write_summary)
-from ..xdmf import write_xdmf, xdmf_document, xdmf_step_grids
+from ..xdmf import CONTACT_XDMF, write_series, write_xdmf, xdmf_step_grids
 from .environment import write_environment
 from .schema import (CHECKPOINT_NAME, FORMAT, FORMAT_VERSION, H5_NAME, XDMF_NAME,
                      problem_to_dict, step_group_name)
@@ -244,7 +244,7 @@ class _Replace:
 
 
 class ResultsWriter:
-    """Writes OUTDIR/results.h5 and OUTDIR/results.xdmf step by step.
+    """Writes OUTDIR/results.h5, OUTDIR/results.xdmf and contact.xdmf step by step.
 
     ``ResultsWriter(outdir, problem, x, y, gap, config_text)`` creates both files with
     no steps; ``append(rec)`` adds one converged step (in place: see the module
@@ -318,14 +318,8 @@ class ResultsWriter:
     def _write_xdmf(self) -> None:
         # Renamed into place but not fsynced: it is remade from results.h5 on --resume,
         # and an fsync per step cost as much as the step's own HDF5 write.
-        text = xdmf_document([g[0] for g in self._grids], [g[1] for g in self._grids])
-        fd, tmp = temp_file(self.xdmf)
-        try:
-            with os.fdopen(fd, "w", encoding="utf-8", newline="") as fh:
-                fh.write(text)
-            os.replace(tmp, self.xdmf)
-        finally:
-            Path(tmp).unlink(missing_ok=True)
+        write_series(self.xdmf, [g[0] for g in self._grids], [g[1] for g in self._grids],
+                     sync=False)
 
     @classmethod
     def from_result(cls, outdir, result: Result, config_text: str | None,
@@ -448,7 +442,7 @@ def remove_stale_temporaries(outdir) -> list[Path]:
     process's temporaries have the same names.  Superseded by
     :func:`barcontact.io.outdir.remove_temporaries`, which the lock holder calls."""
     gone = []
-    for name in (H5_NAME, XDMF_NAME, "summary.json", "contact.csv"):
+    for name in (H5_NAME, XDMF_NAME, CONTACT_XDMF, "summary.json", "contact.csv"):
         for tmp in Path(outdir).glob(f".{name}.*.tmp"):
             tmp.unlink(missing_ok=True)
             gone.append(tmp)
@@ -506,9 +500,9 @@ def write_result(result: Result, path, config_text: str | None = None) -> None:
 
 def write_outputs(result: Result, outdir, config_text: str | None = None) -> None:
     """Write the OUTDIR files of a finished Result as ``barcontact run`` leaves them:
-    results.h5, results.xdmf, contact.csv (if a step converged), history.csv, then
-    summary.json last, each replaced atomically.  For runs made in Python (sweeps);
-    ``barcontact run`` itself writes results.h5 step by step
+    results.h5, results.xdmf and contact.xdmf, contact.csv (if a step converged),
+    history.csv, then summary.json last, each replaced atomically.  For runs made in
+    Python (sweeps); ``barcontact run`` itself writes results.h5 step by step
     (:func:`barcontact.io.rundir.run_to_dir`).
 
     Parameters
