@@ -27,7 +27,7 @@ LAYERS = [
     ("fem",),
     ("contact",),
     ("solvers",),
-    ("results",),
+    ("history", "results"),
     ("stepping", "many"),
     ("io", "plotting", "plotting_history"),
     ("apps",),
