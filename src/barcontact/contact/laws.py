@@ -120,7 +120,11 @@ def classify(p, xi, slip_increment, mu, r, margin: float = 0.0) -> np.ndarray:
         ``SEPARATED`` (0) where p = 0, ``STICK`` (1) where |ξ − r Δu| < μ p (1 − margin),
         else ``SLIP`` (2).
     """
-    z = xi - r * slip_increment
+    return _status(xi - r * slip_increment, p, mu, margin)
+
+
+def _status(z, p, mu, margin):
+    """``classify`` from the trial traction z = ξ − r Δu."""
     status = np.where(np.abs(z) < mu * p * (1.0 - margin), STICK, SLIP)
     return np.where(p > 0.0, status, SEPARATED)
 
@@ -145,13 +149,14 @@ def friction_projection(xi, slip_increment, p, dp_dw, mu, r):
     dP_dxi, dP_du, dP_dw : ndarray
         1, −r, 0 on stick; 0, 0, μ sign(z) dp/dw on slip; 0 where separated.
     """
+    # Called several times per Newton iteration: z is formed once and the masks reused.
     z = xi - r * slip_increment
-    status = classify(p, xi, slip_increment, mu, r, BRANCH_MARGIN)
+    status = _status(z, p, mu, BRANCH_MARGIN)
     stick = status == STICK
     slip = status == SLIP
     s = np.sign(z)
     P = np.where(stick, z, np.where(slip, mu * p * s, 0.0))
-    dP_dxi = np.where(stick, 1.0, 0.0)
+    dP_dxi = stick.astype(float)
     dP_du = np.where(stick, -r, 0.0)
     dP_dw = np.where(slip, mu * s * dp_dw, 0.0)
     return P, status, dP_dxi, dP_du, dP_dw

@@ -34,6 +34,7 @@ import time
 import numpy as np
 import scipy.linalg as sla
 
+from .absk import CachedAbsK
 from .blas import single_blas_thread
 from ..contact.laws import friction_projection, normal_pressure
 from ..fem.fastdiag import StripOperator
@@ -87,10 +88,22 @@ class _Evaluated:
     #: λ_nc of that evaluation, and the pressure p(w) it gave (N/m², or N/m nodal).
     stiffness: float
     pressure: np.ndarray
+    #: The other arguments (F, u_prev, r), compared by identity in ``same_call``.
+    args: tuple = ()
+    #: G(X), the branch status and (dp/dw, dP/dξ, dP/dΔu, dP/dw) at X.
+    G: np.ndarray | None = None
+    status: np.ndarray | None = None
+    derivatives: tuple = ()
 
     def matches(self, X: np.ndarray) -> bool:
         """True when X is the evaluated iterate, unchanged."""
         return self.X is X and np.array_equal(self.X_values, X)
+
+    def same_call(self, X, F, u_prev, stiffness, r) -> bool:
+        """True when ``evaluate(X, F, u_prev, stiffness, r)`` would recompute this."""
+        a = self.args
+        return (a[0] is F and a[1] is u_prev and a[2] is r and self.stiffness == stiffness
+                and self.matches(X))
 
 
 @dataclass
@@ -392,11 +405,27 @@ class CondensedStepSolver(StepSolver):
     def set_reference(self, d_start, F):
         # The full displacements live in FastPath, which fixed the reference already.
         self._ref = self.fast.reference
+        # A new step has a new ρ and η, which the cached evaluation does not key on.
+        self._last = None
 
     def _c_stiff_mask(self, stiffness, p):
         return np.where(p > 0, self.line.c * stiffness, 0.0)
 
     def evaluate(self, X, F, u_prev, stiffness, r, want_jacobian=False):
+        # Newton evaluates each accepted iterate twice, for the step test and then with
+        # the Jacobian: the second call reuses the first one's arrays (same numbers).
+        last = self._last
+        if last is None or not last.same_call(X, F, u_prev, stiffness, r):
+            last = self._last = self._evaluate(X, F, u_prev, stiffness, r)
+        if not want_jacobian:
+            return Evaluation(last.G, last.status, last.pressure)
+        c = self.line.c
+        dp, dP_dxi, dP_du, dP_dw = last.derivatives
+        jac = NodeJacobian(w_w=-c * dp, xi_u=-c * dP_du, xi_w=-c * dP_dw,
+                           xi_xi=c * (1.0 - dP_dxi))
+        return Evaluation(last.G, last.status, last.pressure, jac)
+
+    def _evaluate(self, X, F, u_prev, stiffness, r) -> _Evaluated:
         ln, nu, nd, lin = self.line, self.nu, self.nd, self.linear_solve
         u, w, beta, xi = X[ln.uf], X[nu:nd], X[nd], X[nd + 1:]
         p, dp = normal_pressure(w, ln.gap, stiffness)
@@ -409,12 +438,8 @@ class CondensedStepSolver(StepSolver):
         G[nu:nd] = Sd[nu:] + lin.rho[nu:] * beta - F[nu:nd] - ln.c * p
         G[nd] = self.fast.eta * beta
         G[nd + 1:] = ln.c * (xi - P)
-        self._last = _Evaluated(X, X.copy(), float(np.sqrt(G @ G)), stiffness, p)
-        if not want_jacobian:
-            return Evaluation(G, status, p)
-        jac = NodeJacobian(w_w=-ln.c * dp, xi_u=-ln.c * dP_du, xi_w=-ln.c * dP_dw,
-                           xi_xi=ln.c * (1.0 - dP_dxi))
-        return Evaluation(G, status, p, jac)
+        return _Evaluated(X, X.copy(), float(np.sqrt(G @ G)), stiffness, p,
+                          (F, u_prev, r), G, status, (dp, dP_dxi, dP_du, dP_dw))
 
     def scales(self, X, F, stiffness):
         ln = self.line
@@ -469,6 +494,7 @@ class FastPath:
         self.eta = 0.0
         self.F_norm = 0.0
         self.absK_norm = self.op.absK_norm()
+        self._absK = CachedAbsK(self.op)
         self._Y_F = None
         self._E = None
 
@@ -478,7 +504,7 @@ class FastPath:
         return self.shared.S @ d_c
 
     def absK_apply(self, d):
-        return self.op.absK_apply(np.abs(d))
+        return self._absK(np.abs(d))
 
     # ------------------------------------------------- restriction / prolongation
     def _interior_modal(self, X):
