@@ -26,7 +26,7 @@ for the nodes whose branch changed since, refactorising when that rank grows too
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import contextlib
 import time
@@ -38,16 +38,11 @@ from .absk import CachedAbsK
 from .blas import single_blas_thread
 from ..contact.laws import friction_projection, normal_pressure
 from ..fem.fastdiag import StripOperator
-from ..fem.supports import fast_ends
 from .linalg import LinearSolverError
+from .shared import SMALL_DENSE, FastShared  # noqa: F401  (re-exported: condensed.FastShared)
 from .newton import EPS, ROUNDING, ContactLine, Evaluation, NewtonReport, StepSolver
 
 
-#: Dense systems up to this size run with one BLAS thread (_blas.py): below it the thread
-#: hand-off costs more than it saves (measured up to 1024×192, size 2049), above it the
-#: O(n³) factorisations dominate and two threads nearly halve them (2048×384: 25.5 s →
-#: 19.6 s for the paper run).
-SMALL_DENSE = 3000
 #: Condensed systems up to this size start every step from a fresh factorisation (see
 #: FastPath._solve).  Unbounded: `barcontact run --resume` promises bit-identical numbers,
 #: which needs every step to depend on its starting state alone; keeping the base across
@@ -587,40 +582,3 @@ class FastPath:
         if not report.converged:
             return X0.copy(), report
         return np.concatenate([self.prolong(Xc), Xc[self.nd + 1:]]), report
-
-
-@dataclass
-class FastShared:
-    """What runs sharing geometry, material and mesh can share: the operator and S."""
-
-    op: StripOperator
-    S: np.ndarray
-    schur_time_s: float = 0.0
-    key: tuple = field(default=())
-    _chol: np.ndarray | None = None
-
-    def cholesky(self) -> np.ndarray:
-        """The upper Cholesky factor of S (LAPACK layout), computed on first use."""
-        if self._chol is None:
-            ch, info = _potrf(self.S, lower=0, overwrite_a=0, clean=0)
-            if info != 0:
-                raise LinearSolverError(f"fast path: S is not positive definite (info={info})")
-            self._chol = ch
-        return self._chol
-
-    @staticmethod
-    def key_of(problem) -> tuple:
-        return (problem.geometry, problem.material, problem.mesh, problem.supports)
-
-    @classmethod
-    def build(cls, disc) -> "FastShared":
-        t0 = time.perf_counter()
-        grid, mat = disc.grid, disc.problem.material
-        small = 2 * disc.grid.nx <= SMALL_DENSE
-        with single_blas_thread() if small else contextlib.nullcontext():
-            op = StripOperator(grid.nx, grid.ny, grid.a, grid.b,
-                               disc.problem.geometry.half_thickness, mat.E1, mat.E6,
-                               fast_ends(disc.problem.supports))
-            S = op.schur_dense()
-        return cls(op=op, S=S, schur_time_s=time.perf_counter() - t0,
-                   key=cls.key_of(disc.problem))

@@ -1,0 +1,59 @@
+"""What fast-path runs sharing geometry, material and mesh share: the strip operator, the
+dense Schur complement S and its Cholesky factor (``solve_many`` builds one per key)."""
+
+from __future__ import annotations
+
+import contextlib
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg as sla
+
+from ..fem.fastdiag import StripOperator
+from ..fem.supports import fast_ends
+from .blas import single_blas_thread
+from .linalg import LinearSolverError
+
+#: Dense systems up to this size run with one BLAS thread (blas.py): below it the thread
+#: hand-off costs more than it saves (measured up to 1024×192, size 2049), above it the
+#: O(n³) factorisations dominate and two threads nearly halve them (2048×384: 25.5 s →
+#: 19.6 s for the paper run).
+SMALL_DENSE = 3000
+
+
+@dataclass
+class FastShared:
+    """What runs sharing geometry, material and mesh can share: the operator and S."""
+
+    op: StripOperator
+    S: np.ndarray
+    schur_time_s: float = 0.0
+    key: tuple = field(default=())
+    _chol: np.ndarray | None = None
+
+    def cholesky(self) -> np.ndarray:
+        """The upper Cholesky factor of S (LAPACK layout), computed on first use."""
+        if self._chol is None:
+            ch, info = sla.lapack.dpotrf(self.S, lower=0, overwrite_a=0, clean=0)
+            if info != 0:
+                raise LinearSolverError(f"fast path: S is not positive definite (info={info})")
+            self._chol = ch
+        return self._chol
+
+    @staticmethod
+    def key_of(problem) -> tuple:
+        return (problem.geometry, problem.material, problem.mesh, problem.supports)
+
+    @classmethod
+    def build(cls, disc) -> "FastShared":
+        t0 = time.perf_counter()
+        grid, mat = disc.grid, disc.problem.material
+        small = 2 * disc.grid.nx <= SMALL_DENSE
+        with single_blas_thread() if small else contextlib.nullcontext():
+            op = StripOperator(grid.nx, grid.ny, grid.a, grid.b,
+                               disc.problem.geometry.half_thickness, mat.E1, mat.E6,
+                               fast_ends(disc.problem.supports))
+            S = op.schur_dense()
+        return cls(op=op, S=S, schur_time_s=time.perf_counter() - t0,
+                   key=cls.key_of(disc.problem))
