@@ -356,13 +356,14 @@ class CondensedNewtonMatrix:
                dg[qx].tobytes())
         if self._cap_key != key:
             # Vᵀ Z from the rows V touches only: O(rank²), Z itself is never copied.
-            Zb = self._zbuf
-            top = dh[qw][:, None] * Zb[np.ix_(nu + qw, slots)]
-            bot = (da[qx][:, None] * Zb[np.ix_(u_r, slots)]
-                   + dbb[qx][:, None] * Zb[np.ix_(w_r, slots)]
-                   + dg[qx][:, None] * Zb[np.ix_(x_r, slots)])
+            # One gather of the four row blocks (one fancy index instead of four).
+            m, k = qw.size, qx.size
+            Zr = self._zbuf[np.ix_(np.concatenate([nu + qw, u_r, w_r, x_r]), slots)]
+            top = dh[qw][:, None] * Zr[:m]
+            bot = (da[qx][:, None] * Zr[m:m + k] + dbb[qx][:, None] * Zr[m + k:m + 2 * k]
+                   + dg[qx][:, None] * Zr[m + 2 * k:])
             cap = np.concatenate([top, bot])
-            cap[np.diag_indices_from(cap)] += 1.0
+            cap.flat[:: cap.shape[0] + 1] += 1.0
             lu, piv, info = sla.lapack.dgetrf(cap, overwrite_a=True)
             if info != 0:
                 raise LinearSolverError(f"fast path: singular capacitance matrix (info={info})")
