@@ -145,6 +145,7 @@ class CondensedNewtonMatrix:
         # they tolerate a larger rank.
         self.max_rank = max_rank if max_rank is not None else max(64, self.nd // 4)
         self.base: NodeJacobian | None = None
+        self._abuf: np.ndarray | None = None
 
     def set_interior(self, rho: np.ndarray, eta: float):
         """The interior-residual column ρ = K_ci e and row η of the current step."""
@@ -197,7 +198,14 @@ class CondensedNewtonMatrix:
         n, q, nRu = self.n, self.posN, self.nRu
 
         def build():
-            A = S[np.ix_(R, R)]
+            # Into one reused Fortran-ordered buffer, factorised in place: a fresh array
+            # per factorisation plus LAPACK's Fortran copy of it cost page faults worth
+            # ~15 % of the factorisation at 128×24.  The old base's factor lived there.
+            k = R.size
+            if self._abuf is None or self._abuf.size < k * k:
+                self._abuf = np.empty(self.nd * self.nd)  # R is a subset of [u, w]
+            A = self._abuf[: k * k].reshape((k, k), order="F")
+            np.take(np.take(S, R, axis=0), R, axis=1, out=A, mode="clip")
             A[q, q] += diag_u
             A[nRu + np.arange(n), nRu + np.arange(n)] += h
             return A
