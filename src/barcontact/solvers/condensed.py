@@ -26,7 +26,7 @@ for the nodes whose branch changed since, refactorising when that rank grows too
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import contextlib
 import time
@@ -34,19 +34,15 @@ import time
 import numpy as np
 import scipy.linalg as sla
 
+from .absk import CachedAbsK
 from .blas import single_blas_thread
 from ..contact.laws import friction_projection, normal_pressure
 from ..fem.fastdiag import StripOperator
-from ..fem.supports import fast_ends
 from .linalg import LinearSolverError
+from .shared import SMALL_DENSE, FastShared  # noqa: F401  (re-exported: condensed.FastShared)
 from .newton import EPS, ROUNDING, ContactLine, Evaluation, NewtonReport, StepSolver
 
 
-#: Dense systems up to this size run with one BLAS thread (_blas.py): below it the thread
-#: hand-off costs more than it saves (measured up to 1024×192, size 2049), above it the
-#: O(n³) factorisations dominate and two threads nearly halve them (2048×384: 25.5 s →
-#: 19.6 s for the paper run).
-SMALL_DENSE = 3000
 #: Condensed systems up to this size start every step from a fresh factorisation (see
 #: FastPath._solve).  Unbounded: `barcontact run --resume` promises bit-identical numbers,
 #: which needs every step to depend on its starting state alone; keeping the base across
@@ -87,10 +83,22 @@ class _Evaluated:
     #: λ_nc of that evaluation, and the pressure p(w) it gave (N/m², or N/m nodal).
     stiffness: float
     pressure: np.ndarray
+    #: The other arguments (F, u_prev, r), compared by identity in ``same_call``.
+    args: tuple = ()
+    #: G(X), the branch status and (dp/dw, dP/dξ, dP/dΔu, dP/dw) at X.
+    G: np.ndarray | None = None
+    status: np.ndarray | None = None
+    derivatives: tuple = ()
 
     def matches(self, X: np.ndarray) -> bool:
         """True when X is the evaluated iterate, unchanged."""
         return self.X is X and np.array_equal(self.X_values, X)
+
+    def same_call(self, X, F, u_prev, stiffness, r) -> bool:
+        """True when ``evaluate(X, F, u_prev, stiffness, r)`` would recompute this."""
+        a = self.args
+        return (a[0] is F and a[1] is u_prev and a[2] is r and self.stiffness == stiffness
+                and self.matches(X))
 
 
 @dataclass
@@ -137,6 +145,7 @@ class CondensedNewtonMatrix:
         # they tolerate a larger rank.
         self.max_rank = max_rank if max_rank is not None else max(64, self.nd // 4)
         self.base: NodeJacobian | None = None
+        self._abuf: np.ndarray | None = None
 
     def set_interior(self, rho: np.ndarray, eta: float):
         """The interior-residual column ρ = K_ci e and row η of the current step."""
@@ -189,7 +198,14 @@ class CondensedNewtonMatrix:
         n, q, nRu = self.n, self.posN, self.nRu
 
         def build():
-            A = S[np.ix_(R, R)]
+            # Into one reused Fortran-ordered buffer, factorised in place: a fresh array
+            # per factorisation plus LAPACK's Fortran copy of it cost page faults worth
+            # ~15 % of the factorisation at 128×24.  The old base's factor lived there.
+            k = R.size
+            if self._abuf is None or self._abuf.size < k * k:
+                self._abuf = np.empty(self.nd * self.nd)  # R is a subset of [u, w]
+            A = self._abuf[: k * k].reshape((k, k), order="F")
+            np.take(np.take(S, R, axis=0), R, axis=1, out=A, mode="clip")
             A[q, q] += diag_u
             A[nRu + np.arange(n), nRu + np.arange(n)] += h
             return A
@@ -348,13 +364,14 @@ class CondensedNewtonMatrix:
                dg[qx].tobytes())
         if self._cap_key != key:
             # Vᵀ Z from the rows V touches only: O(rank²), Z itself is never copied.
-            Zb = self._zbuf
-            top = dh[qw][:, None] * Zb[np.ix_(nu + qw, slots)]
-            bot = (da[qx][:, None] * Zb[np.ix_(u_r, slots)]
-                   + dbb[qx][:, None] * Zb[np.ix_(w_r, slots)]
-                   + dg[qx][:, None] * Zb[np.ix_(x_r, slots)])
+            # One gather of the four row blocks (one fancy index instead of four).
+            m, k = qw.size, qx.size
+            Zr = self._zbuf[np.ix_(np.concatenate([nu + qw, u_r, w_r, x_r]), slots)]
+            top = dh[qw][:, None] * Zr[:m]
+            bot = (da[qx][:, None] * Zr[m:m + k] + dbb[qx][:, None] * Zr[m + k:m + 2 * k]
+                   + dg[qx][:, None] * Zr[m + 2 * k:])
             cap = np.concatenate([top, bot])
-            cap[np.diag_indices_from(cap)] += 1.0
+            cap.flat[:: cap.shape[0] + 1] += 1.0
             lu, piv, info = sla.lapack.dgetrf(cap, overwrite_a=True)
             if info != 0:
                 raise LinearSolverError(f"fast path: singular capacitance matrix (info={info})")
@@ -392,11 +409,27 @@ class CondensedStepSolver(StepSolver):
     def set_reference(self, d_start, F):
         # The full displacements live in FastPath, which fixed the reference already.
         self._ref = self.fast.reference
+        # A new step has a new ρ and η, which the cached evaluation does not key on.
+        self._last = None
 
     def _c_stiff_mask(self, stiffness, p):
         return np.where(p > 0, self.line.c * stiffness, 0.0)
 
     def evaluate(self, X, F, u_prev, stiffness, r, want_jacobian=False):
+        # Newton evaluates each accepted iterate twice, for the step test and then with
+        # the Jacobian: the second call reuses the first one's arrays (same numbers).
+        last = self._last
+        if last is None or not last.same_call(X, F, u_prev, stiffness, r):
+            last = self._last = self._evaluate(X, F, u_prev, stiffness, r)
+        if not want_jacobian:
+            return Evaluation(last.G, last.status, last.pressure)
+        c = self.line.c
+        dp, dP_dxi, dP_du, dP_dw = last.derivatives
+        jac = NodeJacobian(w_w=-c * dp, xi_u=-c * dP_du, xi_w=-c * dP_dw,
+                           xi_xi=c * (1.0 - dP_dxi))
+        return Evaluation(last.G, last.status, last.pressure, jac)
+
+    def _evaluate(self, X, F, u_prev, stiffness, r) -> _Evaluated:
         ln, nu, nd, lin = self.line, self.nu, self.nd, self.linear_solve
         u, w, beta, xi = X[ln.uf], X[nu:nd], X[nd], X[nd + 1:]
         p, dp = normal_pressure(w, ln.gap, stiffness)
@@ -409,12 +442,8 @@ class CondensedStepSolver(StepSolver):
         G[nu:nd] = Sd[nu:] + lin.rho[nu:] * beta - F[nu:nd] - ln.c * p
         G[nd] = self.fast.eta * beta
         G[nd + 1:] = ln.c * (xi - P)
-        self._last = _Evaluated(X, X.copy(), float(np.sqrt(G @ G)), stiffness, p)
-        if not want_jacobian:
-            return Evaluation(G, status, p)
-        jac = NodeJacobian(w_w=-ln.c * dp, xi_u=-ln.c * dP_du, xi_w=-ln.c * dP_dw,
-                           xi_xi=ln.c * (1.0 - dP_dxi))
-        return Evaluation(G, status, p, jac)
+        return _Evaluated(X, X.copy(), float(np.sqrt(G @ G)), stiffness, p,
+                          (F, u_prev, r), G, status, (dp, dP_dxi, dP_du, dP_dw))
 
     def scales(self, X, F, stiffness):
         ln = self.line
@@ -469,6 +498,7 @@ class FastPath:
         self.eta = 0.0
         self.F_norm = 0.0
         self.absK_norm = self.op.absK_norm()
+        self._absK = CachedAbsK(self.op)
         self._Y_F = None
         self._E = None
 
@@ -478,7 +508,7 @@ class FastPath:
         return self.shared.S @ d_c
 
     def absK_apply(self, d):
-        return self.op.absK_apply(np.abs(d))
+        return self._absK(np.abs(d))
 
     # ------------------------------------------------- restriction / prolongation
     def _interior_modal(self, X):
@@ -561,40 +591,3 @@ class FastPath:
         if not report.converged:
             return X0.copy(), report
         return np.concatenate([self.prolong(Xc), Xc[self.nd + 1:]]), report
-
-
-@dataclass
-class FastShared:
-    """What runs sharing geometry, material and mesh can share: the operator and S."""
-
-    op: StripOperator
-    S: np.ndarray
-    schur_time_s: float = 0.0
-    key: tuple = field(default=())
-    _chol: np.ndarray | None = None
-
-    def cholesky(self) -> np.ndarray:
-        """The upper Cholesky factor of S (LAPACK layout), computed on first use."""
-        if self._chol is None:
-            ch, info = _potrf(self.S, lower=0, overwrite_a=0, clean=0)
-            if info != 0:
-                raise LinearSolverError(f"fast path: S is not positive definite (info={info})")
-            self._chol = ch
-        return self._chol
-
-    @staticmethod
-    def key_of(problem) -> tuple:
-        return (problem.geometry, problem.material, problem.mesh, problem.supports)
-
-    @classmethod
-    def build(cls, disc) -> "FastShared":
-        t0 = time.perf_counter()
-        grid, mat = disc.grid, disc.problem.material
-        small = 2 * disc.grid.nx <= SMALL_DENSE
-        with single_blas_thread() if small else contextlib.nullcontext():
-            op = StripOperator(grid.nx, grid.ny, grid.a, grid.b,
-                               disc.problem.geometry.half_thickness, mat.E1, mat.E6,
-                               fast_ends(disc.problem.supports))
-            S = op.schur_dense()
-        return cls(op=op, S=S, schur_time_s=time.perf_counter() - t0,
-                   key=cls.key_of(disc.problem))
