@@ -49,13 +49,55 @@ True
 
 from __future__ import annotations
 
-from .config import ConfigError, load_config, parse_config
-from .problem import (Contact, Friction, Geometry, Load, Material, Mesh, MeshSize, Model,
-                      Obstacle, Problem, SolverOptions, Supports, TimeGrid)
-from .results import Result
-from .io.hdf5 import read_result, write_result
-from .many import solve_each, solve_many
+import importlib
+
 from ._version import __version__
+
+#: Where each façade name lives.  They are imported on first use (PEP 562), so that
+#: ``import barcontact`` and every ``barcontact.cli`` start-up (``barcontact --help``)
+#: load neither NumPy/SciPy nor h5py until a name that needs them is used
+#: (docs/performance.md, "Start-up time").
+_LAZY = {
+    **dict.fromkeys(("ConfigError", "load_config", "parse_config"), "config"),
+    **dict.fromkeys(("Contact", "Friction", "Geometry", "Load", "Material", "Mesh",
+                     "MeshSize", "Model", "Obstacle", "Problem", "SolverOptions",
+                     "Supports", "TimeGrid"), "problem"),
+    "Result": "results",
+    **dict.fromkeys(("read_result", "write_result"), "io.hdf5"),
+    **dict.fromkeys(("solve_each", "solve_many"), "many"),
+}
+
+
+def __getattr__(name: str):
+    """The façade name ``name``, imported from its module when first used (PEP 562).
+
+    Parameters
+    ----------
+    name : str
+        An attribute of the package that is not yet in its namespace.
+
+    Returns
+    -------
+    object
+        The object of that name in its module (:data:`_LAZY`); it is then cached in the
+        package namespace, so later lookups do not come here.
+
+    Raises
+    ------
+    AttributeError
+        ``name`` is not a façade name (nor a submodule already imported).
+    """
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    """The names of the package, the lazily imported façade names included."""
+    return sorted(set(globals()) | set(_LAZY))
 
 
 def solve(problem: Problem, on_step=None) -> Result:

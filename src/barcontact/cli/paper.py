@@ -10,9 +10,13 @@ import os
 import sys
 import time
 
-from ..apps.paper import QUICK_MESH, PaperError, check_arguments, run_paper
 from ..io.outdir import prepare_outdir
 from .common import ExitCode, Progress, UsageError, add_output_options
+
+#: The ``--quick`` mesh (nx, ny), for the help text only: the same as
+#: ``barcontact.apps.paper.QUICK_MESH`` (a test checks it), kept here so that building
+#: the parser does not import the application (and NumPy) for one pair of numbers.
+QUICK_MESH = (32, 6)
 
 
 def paper_progress(quiet: bool, stream=None) -> Progress:
@@ -50,6 +54,8 @@ def cmd_paper(args) -> ExitCode:
         OK, or NO_CONVERGENCE when a case did not converge.  Bad input raises
         (UsageError, OutdirError); :func:`.main.main` maps it to exit code 2.
     """
+    from ..apps.paper import PaperError, check_arguments, run_paper
+
     t0 = time.perf_counter()
     try:
         check_arguments(args.jobs)

@@ -10,7 +10,6 @@ import sys
 import time
 from pathlib import Path
 
-from ..apps.studies import run_study
 from . import EXIT_OK, prepare_outdir
 
 
@@ -37,7 +36,23 @@ def _print_case(k: int, n: int, case: tuple) -> None:
 
 
 def cmd_study(args) -> int:
-    """Run ``barcontact study`` with the parsed ``args``; returns the exit code."""
+    """Run ``barcontact study`` with the parsed ``args``.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The parsed ``study`` arguments.
+
+    Returns
+    -------
+    int
+        EXIT_OK when the study's files are written.  Bad input raises (UsageError);
+        :func:`.main.main` maps it to exit code 2.
+    """
+    # Imported here, not at the top: building the parser (``barcontact --help``) should
+    # not load the study and the solvers.
+    from ..apps.studies import run_study
+
     prepare_outdir(args.output, args.overwrite, command="study")
     kw = {"ratios": (0.1, 0.02), "nx": 32} if args.quick else {}
     t0 = time.perf_counter()

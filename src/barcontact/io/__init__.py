@@ -22,14 +22,54 @@ codes.  The formats are documented in ``docs/results-format.md``.
 
 from __future__ import annotations
 
+import importlib
+
 from .atomic import atomic_write, atomic_write_bytes, atomic_write_text, save_figure, temp_file
-from .hdf5 import (ResultsDamagedError, ResultsFileError, ResultsWriter, read_result,
-                   read_stored_config, write_outputs, write_result)
 from .outdir import (OutdirError, check_outdir, check_output_name, prepare_outdir,
                      release_all, resume_outdir)
-from .rundir import OutputError, RunOutcome, run_to_dir
-from .text import csv_text, write_contact_csv, write_csv, write_summary
 from .xdmf import write_xdmf, xdmf_text
+
+#: The names of the modules that need NumPy, the results or h5py, imported on first use
+#: (PEP 562): the CLI imports :mod:`.outdir` and :mod:`.atomic` to build its parser, and
+#: that should not load the solvers (docs/performance.md, "Start-up time").
+_LAZY = {
+    **dict.fromkeys(("ResultsDamagedError", "ResultsFileError", "ResultsWriter",
+                     "read_result", "read_stored_config", "write_outputs", "write_result"),
+                    "hdf5"),
+    **dict.fromkeys(("OutputError", "RunOutcome", "run_to_dir"), "rundir"),
+    **dict.fromkeys(("csv_text", "write_contact_csv", "write_csv", "write_summary"), "text"),
+}
+
+
+def __getattr__(name: str):
+    """The name ``name`` of :data:`_LAZY`, imported from its module on first use.
+
+    Parameters
+    ----------
+    name : str
+        An attribute of the package that is not yet in its namespace.
+
+    Returns
+    -------
+    object
+        The object of that name in its module, then cached in the package namespace.
+
+    Raises
+    ------
+    AttributeError
+        ``name`` is neither a lazy name nor a submodule already imported.
+    """
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    """The names of the package, the lazily imported ones included."""
+    return sorted(set(globals()) | set(_LAZY))
 
 __all__ = [
     "OutdirError", "OutputError", "ResultsDamagedError", "ResultsFileError",
