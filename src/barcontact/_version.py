@@ -1,11 +1,10 @@
-"""The installed package version, in a module of its own so that nothing inside the
-package needs to import the package root for it."""
+"""The package version, in a module of its own so that nothing inside the package needs
+to import the package root for it.
 
-from __future__ import annotations
+It is the one place the version is written: ``pyproject.toml`` reads it from here
+(``[tool.setuptools.dynamic]``).  A literal, not ``importlib.metadata.version``, because
+that lookup costs about 30 ms at every start of the command (docs/performance.md,
+"Start-up time").
+"""
 
-from importlib.metadata import PackageNotFoundError, version
-
-try:
-    __version__ = version("barcontact")
-except PackageNotFoundError:  # running from a source tree
-    __version__ = "0+unknown"
+__version__ = "0.1.0"

@@ -22,8 +22,15 @@ COMMANDS = (
 )
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The ``barcontact`` argument parser with every subcommand of :data:`COMMANDS`.
+def build_parser(commands: tuple[str, ...] | None = None) -> argparse.ArgumentParser:
+    """The ``barcontact`` argument parser with the subcommands of :data:`COMMANDS`.
+
+    Parameters
+    ----------
+    commands : tuple of str, optional
+        The names of the subcommands to register (default: all of them, in the order
+        of :data:`COMMANDS`).  :func:`main` passes only the command it runs, so that
+        ``barcontact run`` does not import the modules of the other commands.
 
     Returns
     -------
@@ -42,9 +49,20 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"barcontact {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
-    for _, module in COMMANDS:
-        importlib.import_module(module).register(sub)
+    for name, module in COMMANDS:
+        if commands is None or name in commands:
+            importlib.import_module(module).register(sub)
     return parser
+
+
+def _commands_to_register(argv: list[str]) -> tuple[str, ...] | None:
+    """The one command named by ``argv``, or None (all of them) when the first argument
+    is not a command name: ``--help``, ``--version``, no argument and a misspelt
+    command need every subcommand, to list them or to suggest the valid choices."""
+    names = {name for name, _ in COMMANDS}
+    if argv and argv[0] in names:
+        return (argv[0],)
+    return None
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -64,7 +82,8 @@ def main(argv: list[str] | None = None) -> int:
     """
     from ..io.outdir import release_all
 
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(_commands_to_register(argv))
     args = parser.parse_args(argv)
     if args.command is None:
         parser.print_help()
