@@ -337,11 +337,18 @@ def main(argv=None):
              "quick": args.quick}, indent=1, default=str))
 
 
+#: docs/performance.md from this heading on is written by the other benchmarks
+#: (sweep.py, output.py, paper_mesh.py, startup.py), not by this script: kept as it is.
+KEPT_FROM = "## Sweeps"
+
+
 def with_sweeps(md: str, docs: Path) -> str:
-    """Append the ``## Sweeps`` section that benchmarks/sweep.py keeps in
-    docs/performance-sweeps.md, so that docs/performance.md holds both benchmarks."""
-    extra = docs / "performance-sweeps.md"
-    return md if not extra.exists() else md.rstrip() + "\n\n" + extra.read_text()
+    """``md`` followed by the part of docs/performance.md that the other benchmarks
+    write (from :data:`KEPT_FROM` on), so that a rerun of this script keeps theirs."""
+    path = docs / "performance.md"
+    old = path.read_text() if path.exists() else ""
+    kept = old[old.index(KEPT_FROM):] if KEPT_FROM in old else ""
+    return md.rstrip() + ("\n\n" + kept if kept else "\n")
 
 
 def render(rows, sweeps, fresh, big, floor_name, mach, loads, quick, fresh_note=None):
