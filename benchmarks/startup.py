@@ -159,7 +159,7 @@ def report(repeat: int, top: int) -> str:
                          f"{verdict} |")
         args = [a.replace("{out}", str(out)) for a in CASES[-1][1]]
         costs = import_costs(args, top)
-    lines += ["", f"Largest imports of `barcontact run` (`python -X importtime`, one run):",
+    lines += ["", "Largest imports of `barcontact run` (`python -X importtime`, one run):",
               "", "| module | cumulative | self | imported by |", "|---|---|---|---|"]
     lines += [f"| {name} | {cum:.1f} ms | {own:.1f} ms | {parent} |"
               for cum, own, name, parent in costs]

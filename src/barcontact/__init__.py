@@ -50,8 +50,13 @@ True
 from __future__ import annotations
 
 import importlib
+from typing import TYPE_CHECKING
 
 from ._version import __version__
+
+if TYPE_CHECKING:  # names for the annotations; at run time they load on first use
+    from .problem import Problem
+    from .results import Result
 
 #: Where each façade name lives.  They are imported on first use (PEP 562), so that
 #: ``import barcontact`` and every ``barcontact.cli`` start-up (``barcontact --help``)
