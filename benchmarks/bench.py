@@ -40,7 +40,7 @@ import numpy as np
 import scipy.sparse as sp
 
 import barcontact as bc
-import barcontact.stepping as stepping
+from barcontact import stepping
 from barcontact.stepping import Discretization
 
 ROOT = Path(__file__).resolve().parents[1]

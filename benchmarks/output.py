@@ -92,7 +92,7 @@ def write_doc(text: str) -> None:
     block = f"{BEGIN}\n{text}\n{END}"
     if BEGIN in doc:
         doc = re.sub(re.escape(BEGIN) + ".*?" + re.escape(END), lambda m: block, doc,
-                     flags=re.S)
+                     flags=re.DOTALL)
     else:
         doc = doc.rstrip("\n") + "\n\n## results.h5 output\n\n" + block + "\n"
     DOC.write_text(doc, encoding="utf-8")

@@ -27,20 +27,77 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from .problem import (Contact, Friction, Geometry, Load, Material, Mesh, Model, Obstacle, Problem,
-                      SolverOptions, Supports, TimeGrid)
+from .overrides import (  # noqa: F401
+    CONFIG_KEYS,
+    _toml_value,
+    check_key,
+    parse_set,
+    parse_value,
+    split_values,
+    to_toml,
+)
+from .problem import (
+    Contact,
+    Friction,
+    Geometry,
+    Load,
+    Material,
+    Mesh,
+    Model,
+    Obstacle,
+    Problem,
+    SolverOptions,
+    Supports,
+    TimeGrid,
+)
+
 # Re-exported: these names were defined here before schema.py and overrides.py existed.
-from .schema import (COMPRESSIONS, OUTPUT_FIELDS, RESUME_FIELDS,  # noqa: F401
-                     CONTACT_LAWS, LINEAR_SOLVERS, MAX_BISECTION_DEPTH, MAX_CELLS,  # noqa: F401
-                     MAX_MAGNITUDE, MAX_STEPS, MIN_MAGNITUDE, MODEL_KINDS, OBSTACLE_KEYS,
-                     OBSTACLE_KINDS, REQUIRED, SCHEMA, SUPPORT_KINDS, TABLE_ORDER, ConfigError,
-                     Field, _choice, _fail, _file_name, _finite_float, _history, _integer,
-                     _name, _number, _number_list, _point, _profile, _show, _suggest,
-                     _suggest_key, check_mesh_cells, check_supports, check_table,
-                     check_table_sizes, missing, obstacle_keys, shorten, shorten_path,
-                     unknown_key, unknown_section, unused_by_kind)
-from .overrides import (CONFIG_KEYS, _toml_value, check_key, parse_set,  # noqa: F401
-                        parse_value, split_values, to_toml)
+from .schema import (  # noqa: F401
+    COMPRESSIONS,
+    CONTACT_LAWS,
+    LINEAR_SOLVERS,
+    MAX_BISECTION_DEPTH,
+    MAX_CELLS,
+    MAX_MAGNITUDE,
+    MAX_STEPS,
+    MIN_MAGNITUDE,
+    MODEL_KINDS,
+    OBSTACLE_KEYS,
+    OBSTACLE_KINDS,
+    OUTPUT_FIELDS,
+    REQUIRED,
+    RESUME_FIELDS,
+    SCHEMA,
+    SUPPORT_KINDS,
+    TABLE_ORDER,
+    ConfigError,
+    Field,
+    _choice,
+    _fail,
+    _file_name,
+    _finite_float,
+    _history,
+    _integer,
+    _name,
+    _number,
+    _number_list,
+    _point,
+    _profile,
+    _show,
+    _suggest,
+    _suggest_key,
+    check_mesh_cells,
+    check_supports,
+    check_table,
+    check_table_sizes,
+    missing,
+    obstacle_keys,
+    shorten,
+    shorten_path,
+    unknown_key,
+    unknown_section,
+    unused_by_kind,
+)
 
 
 def _read_table_text(path: Path) -> str:

@@ -14,15 +14,22 @@ of ``schema.py`` and raises the ConfigError a config would (docs/api.md, "Valida
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 
 from . import schema
+
 # The accepted values of the choice keys, defined with the schema (re-exported here).
-from .schema import (CONTACT_LAWS, LINEAR_SOLVERS, MODEL_KINDS, OBSTACLE_KINDS,  # noqa: F401
-                     SUPPORT_KINDS, ConfigError)
+from .schema import (  # noqa: F401
+    CONTACT_LAWS,
+    LINEAR_SOLVERS,
+    MODEL_KINDS,
+    OBSTACLE_KINDS,
+    SUPPORT_KINDS,
+    ConfigError,
+)
 
 
 def _validate(obj, section: str) -> None:
@@ -328,11 +335,11 @@ class Problem:
             schema.check_table("obstacle.x", self.obstacle.x, self.geometry.length)
         schema.check_supports(self.supports)
 
-    def replace(self, **sections) -> "Problem":
+    def replace(self, **sections) -> Problem:
         """A copy with whole sections replaced, e.g. ``p.replace(contact=Contact(1e3))``."""
         return dataclasses.replace(self, **sections)
 
-    def diff(self, other: "Problem") -> dict:
+    def diff(self, other: Problem) -> dict:
         """The fields in which ``other`` differs from this problem.
 
         Returns
@@ -353,7 +360,7 @@ class Problem:
                     out[f"{sec.name}.{f.name}"] = (va, vb)
         return out
 
-    def with_values(self, **dotted) -> "Problem":
+    def with_values(self, **dotted) -> Problem:
         """A copy with single fields replaced by dotted names.
 
         Parameters

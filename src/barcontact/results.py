@@ -14,8 +14,13 @@ import numpy as np
 
 from .contact.laws import SEPARATED, SLIP, STATUS_NAMES, STICK
 from .fem.grid import Grid
-from .history import (HISTORY_COLUMNS, OVERLAP_TOLERANCE, SINK_DEPTH,  # noqa: F401
-                      step_history, validity_warnings)
+from .history import (  # noqa: F401
+    HISTORY_COLUMNS,
+    OVERLAP_TOLERANCE,
+    SINK_DEPTH,
+    step_history,
+    validity_warnings,
+)
 from .problem import Problem
 
 
@@ -74,7 +79,7 @@ class ContactZones:
     stick_fraction: float = 0.0
 
     @classmethod
-    def of(cls, status: np.ndarray, x: np.ndarray) -> "ContactZones":
+    def of(cls, status: np.ndarray, x: np.ndarray) -> ContactZones:
         """The zones of a status vector (0 separated, 1 stick, 2 slip) at nodes x (m)."""
         st, x = np.asarray(status), np.asarray(x)
         contact = np.flatnonzero(st != SEPARATED)
@@ -147,7 +152,7 @@ class Result:
         return f"Result({', '.join(parts)})"
 
     @classmethod
-    def empty(cls, problem: Problem, grid: Grid, g: np.ndarray) -> "Result":
+    def empty(cls, problem: Problem, grid: Grid, g: np.ndarray) -> Result:
         """A Result with no steps yet.
 
         Parameters

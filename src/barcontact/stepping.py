@@ -5,23 +5,23 @@ from __future__ import annotations
 import logging
 import os
 import time as _time
+from collections.abc import Callable
 from functools import cached_property
-from typing import Callable
 
 import numpy as np
 
-from .fem.assembly import load_parts, nominal_load
-from .solvers.condensed import FastPath
+from .config import check_supports
 from .contact.laws import classify, law_weights, normal_pressure, penetration
-from .solvers.linalg import LINEAR_OPTIONS, back_end_for
+from .contact.obstacles import gap
+from .fem.assembly import load_parts, nominal_load
 from .fem.models import bottom_u_diagonal, model_for
 from .fem.supports import fast_ends
-from .solvers.newton import ContactLine, NewtonReport, StepSolver
-from .solvers.signorini import SignoriniLine, SignoriniStepSolver, penetration_tolerance
-from .contact.obstacles import gap
-from .config import check_supports
 from .problem import Problem
 from .results import Result, StepRecord
+from .solvers.condensed import FastPath
+from .solvers.linalg import LINEAR_OPTIONS, back_end_for
+from .solvers.newton import ContactLine, NewtonReport, StepSolver
+from .solvers.signorini import SignoriniLine, SignoriniStepSolver, penetration_tolerance
 
 log = logging.getLogger(__name__)
 

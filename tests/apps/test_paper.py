@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 from barcontact.apps import paper
+
 EXPECTED = (
     [f"fig{n}.png" for n in range(5, 11)]
     + [f"fig{n}-distributed.png" for n in range(5, 11)]

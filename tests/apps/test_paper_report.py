@@ -6,8 +6,12 @@ from __future__ import annotations
 import math
 
 from barcontact.apps.paper import Table1Summary
-from barcontact.apps.paper.report import (RunInfo, planar_verdict, section_header,
-                                          section_table1)
+from barcontact.apps.paper.report import (
+    RunInfo,
+    planar_verdict,
+    section_header,
+    section_table1,
+)
 from barcontact.results import ContactZones
 
 

@@ -55,7 +55,7 @@ def needs_dask(test):
     return pytest.mark.dask(skip(test))
 
 
-from runhelpers import run_cli  # noqa: E402  (after the optional dask import)
+from runhelpers import run_cli
 
 
 def tiny_config(tmp_path: Path, extra: str = "") -> Path:

@@ -11,12 +11,12 @@ import tomllib
 
 import numpy as np
 import pytest
+from test_bad_input import CASES
 
 import barcontact as bc
-from barcontact import config, problem as problem_module
+from barcontact import config
+from barcontact import problem as problem_module
 from barcontact.config import ConfigError, parse_config
-
-from test_bad_input import CASES
 
 SECTIONS = {"geometry": bc.Geometry, "material": bc.Material, "mesh": bc.MeshSize,
             "load": bc.Load, "obstacle": bc.Obstacle, "contact": bc.Contact,

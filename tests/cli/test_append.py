@@ -14,12 +14,19 @@ import time
 import h5py
 import numpy as np
 import pytest
+from runhelpers import (
+    TINY,
+    default_signals,
+    h5_numbers,
+    run_cli,
+    summary_numbers,
+    write,
+)
 
 import barcontact as bc
 from barcontact.config import OutputOptions
 from barcontact.io import run_to_dir
 from barcontact.results import result_differences
-from runhelpers import TINY, default_signals, h5_numbers, run_cli, summary_numbers, write
 
 _PARTIAL = textwrap.dedent("""
     import os, signal, sys

@@ -7,9 +7,9 @@ from __future__ import annotations
 import json
 
 import pytest
+from runhelpers import FAILING, TINY, run_cli, write
 
 import barcontact as bc
-from runhelpers import FAILING, TINY, run_cli, write
 
 
 def test_vv_logs_strictly_more_than_v(tmp_path):

@@ -11,11 +11,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from runhelpers import default_signals, run_cli, write
 
 from barcontact.config import ConfigError, parse_config
 from barcontact.contact.obstacles import gap
 from barcontact.problem import Obstacle
-from runhelpers import default_signals, run_cli, write
 
 #: The promises themselves, not read from the code: a config of at most 16 MiB, numbers
 #: of magnitude 1e-30 to 1e30 (or 0).

@@ -12,11 +12,11 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
+from runhelpers import TINY, run_cli, write
 
 import barcontact as bc
 from barcontact.io.hdf5 import ResultsFileError
 from barcontact.results import result_differences
-from runhelpers import TINY, run_cli, write
 
 OLD_FILE = Path(__file__).parents[1] / "data" / "results-v1.h5"  # written by format version 1
 
@@ -199,8 +199,8 @@ def test_a_wrong_shape_is_refused(tmp_path):
 
 # --------------------------------------------------------------- machine dependence
 def test_the_blas_configuration_is_recorded(made):
-    from threadpoolctl import threadpool_info
     import scipy
+    from threadpoolctl import threadpool_info
 
     with h5py.File(made[0] / "results.h5", "r") as f:
         env = f["environment"].attrs
@@ -209,7 +209,7 @@ def test_the_blas_configuration_is_recorded(made):
         blas = json.loads(env["blas"])
     expected = [{k: lib[k] for k in ("internal_api", "version", "num_threads")}
                 for lib in threadpool_info() if lib["user_api"] == "blas"]
-    key = lambda lib: (lib["internal_api"], lib["version"])  # noqa: E731
+    key = lambda lib: (lib["internal_api"], lib["version"])
     assert blas == sorted(expected, key=key) and blas, blas
 
 

@@ -14,9 +14,9 @@ from pathlib import Path
 
 import h5py
 import pytest
+from runhelpers import TINY, default_signals, run_cli, write
 
 import barcontact as bc
-from runhelpers import TINY, default_signals, run_cli, write
 
 # The paper's mesh with many steps (~25 ms a step): slow enough to act between steps.
 SLOW = """\
@@ -100,7 +100,7 @@ def test_signal_keeps_steps_and_resume_completes(tmp_path, sig, code):
 
 
 def test_ctrl_c_message_names_resume(tmp_path, monkeypatch):
-    import barcontact.stepping as stepping
+    from barcontact import stepping
 
     def interrupted(*a, **k):
         raise KeyboardInterrupt

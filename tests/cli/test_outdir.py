@@ -10,7 +10,6 @@ import stat
 from pathlib import Path
 
 import pytest
-
 from runhelpers import TINY, run_cli, write
 
 from barcontact.io.outdir import OutdirError, prepare_outdir
@@ -156,7 +155,7 @@ def test_resume_needs_the_marker(tmp_path):
 def test_the_cli_aliases_raise_usage_errors(tmp_path):
     """barcontact.cli keeps prepare_outdir & co. for one release: the same functions,
     their OutdirError re-raised as the CLI's UsageError with the same message."""
-    import barcontact.cli as cli
+    from barcontact import cli
 
     files = _dummies(tmp_path / "d")
     for alias in (lambda p: cli.prepare_outdir(p, True), lambda p: cli.check_outdir(p, True),

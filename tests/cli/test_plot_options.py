@@ -6,10 +6,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from runhelpers import TINY, run_cli, write
 
 import barcontact as bc
 from barcontact import plotting
-from runhelpers import TINY, run_cli, write
 
 MAGIC = {"png": (b"\x89PNG",), "pdf": (b"%PDF",), "svg": (b"<svg", b"<?xml")}
 

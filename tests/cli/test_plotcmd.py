@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import pytest
-
 from runhelpers import FAILING, TINY, run_cli, write
 
 PNG = b"\x89PNG\r\n\x1a\n"
@@ -22,7 +21,7 @@ def _draws(out, *extra):
 
 
 def test_plot_writes_the_three_figures(out, monkeypatch):
-    import barcontact.stepping as stepping
+    from barcontact import stepping
 
     def no_solving(*a, **k):
         raise AssertionError("plot must not solve")

@@ -11,9 +11,9 @@ import time
 
 import h5py
 import pytest
+from runhelpers import FAILING, TINY, h5_numbers, run_cli, summary_numbers, write
 
 import barcontact as bc
-from runhelpers import FAILING, TINY, h5_numbers, run_cli, summary_numbers, write
 
 # The paper's mesh with many steps (~25 ms per step, solve and checkpoint), slow enough
 # to kill the run between steps; the default solver (the condensed fast path).

@@ -14,12 +14,16 @@ import time
 import h5py
 import numpy as np
 import pytest
+from runhelpers import BISECTING, FAILING, TINY, run_cli, write
 
 import barcontact as bc
-from barcontact.io.hdf5 import (problem_from_dict, problem_to_dict, read_config_text,
-                                read_stored_config)
+from barcontact.io.hdf5 import (
+    problem_from_dict,
+    problem_to_dict,
+    read_config_text,
+    read_stored_config,
+)
 from barcontact.results import result_differences
-from runhelpers import BISECTING, FAILING, TINY, run_cli, write
 
 
 def _problem(**dotted):
@@ -173,8 +177,9 @@ def test_file_is_readable_after_sigkill_at_any_moment(tmp_path):
 
 def test_write_outputs_matches_the_cli(tmp_path):
     """h5io.write_outputs (for sweeps) leaves the same files as ``barcontact run``."""
-    from barcontact.io.hdf5 import write_outputs
     from runhelpers import h5_numbers, summary_numbers
+
+    from barcontact.io.hdf5 import write_outputs
 
     cfg = write(tmp_path / "c.toml", TINY)
     assert run_cli("run", cfg, "-o", tmp_path / "a", "-q")[0] == 0

@@ -9,7 +9,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-
 from runhelpers import TINY, run_cli, write
 
 import barcontact as bc

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from runhelpers import run_cli, write
 
 import barcontact as bc
 from barcontact import ConfigError, parse_config
@@ -17,8 +18,6 @@ from barcontact.fem.assembly import nominal_load
 from barcontact.fem.grid import Grid
 from barcontact.io.hdf5 import problem_from_dict, problem_to_dict
 from barcontact.stepping import Discretization
-
-from runhelpers import run_cli, write
 
 ROOT = Path(__file__).resolve().parents[2]
 TINY = {"mesh": {"nx": 4, "ny": 2}, "time": {"final": 2.0, "steps": 4}}

@@ -7,14 +7,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from runhelpers import run_cli, write
 
 import barcontact as bc
 from barcontact import ConfigError, load_config, parse_config
 from barcontact.contact.obstacles import from_file, surface
 from barcontact.io.hdf5 import read_result
 from barcontact.stepping import Discretization
-
-from runhelpers import run_cli, write
 
 SMALL = '[mesh]\nnx = 4\nny = 2\n[time]\nsteps = 2\n'
 TABLE = "x,y\n0.0,-0.10\n0.5,-0.12\n1.0,-0.08\n"

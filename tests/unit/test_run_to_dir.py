@@ -7,7 +7,6 @@ from __future__ import annotations
 import os
 
 import pytest
-
 from runhelpers import FAILING, TINY, h5_numbers, run_cli, summary_numbers, write
 
 from barcontact.config import ConfigError, parse_config_text

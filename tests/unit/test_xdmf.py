@@ -10,10 +10,10 @@ import h5py
 import meshio
 import numpy as np
 import pytest
+from runhelpers import TINY, run_cli, write
 
 import barcontact as bc
 from barcontact.fem.grid import Grid
-from runhelpers import TINY, run_cli, write
 
 CFG = TINY.replace('[friction]', '[obstacle]\nkind = "circular"\ncenter = [0.4, -0.7]\n'
                    'radius = 0.55\n\n[friction]')

@@ -9,9 +9,9 @@ import xml.etree.ElementTree as ET
 import meshio
 import numpy as np
 import pytest
+from runhelpers import TINY, run_cli, write
 
 import barcontact as bc
-from runhelpers import TINY, run_cli, write
 
 #: T = 0.9, N = 3: t_1 = 0.3, which accumulation (0.3 = 0.1 + 0.1 + 0.1) would miss.
 CFG = TINY.replace("final = 1.1\nsteps = 4", "final = 0.9\nsteps = 3")
@@ -78,8 +78,8 @@ def test_meshio_read_cannot_open_a_temporal_collection(out):
 
 
 def test_resume_appends_to_both_series(tmp_path):
-    from barcontact.io import run_to_dir
     from barcontact.config import parse_config_text
+    from barcontact.io import run_to_dir
 
     problem = parse_config_text(CFG)
     out = tmp_path / "run"

@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
+from runhelpers import h5_numbers, run_cli, summary_numbers, write
+
 import barcontact as bc
 from barcontact.results import result_differences
-from runhelpers import h5_numbers, run_cli, summary_numbers, write
 
 CFG = """\
 [mesh]

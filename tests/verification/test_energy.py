@@ -21,8 +21,15 @@ import scipy.optimize as so
 import barcontact as bc
 from barcontact.fem.assembly import stiffness
 from barcontact.fem.grid import Grid
-from barcontact.problem import (Contact, Friction, Load, Mesh, Obstacle, Problem,
-                                TimeGrid)
+from barcontact.problem import (
+    Contact,
+    Friction,
+    Load,
+    Mesh,
+    Obstacle,
+    Problem,
+    TimeGrid,
+)
 
 PLANAR = Obstacle(kind="planar", level=-0.1)
 CIRCULAR = Obstacle(kind="circular", center=(0.5, -1.0), radius=0.9)

@@ -8,16 +8,25 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from runhelpers import assert_products_match
 
 import barcontact as bc
 import barcontact.fem.fastdiag as fd
-from barcontact.solvers.condensed import CondensedNewtonMatrix, FastShared, NodeJacobian
 from barcontact.fem.fastdiag import StripOperator
-from barcontact.problem import (Contact, Friction, Geometry, Load, Material, Mesh, Obstacle,
-                                Problem, SolverOptions, TimeGrid)
+from barcontact.problem import (
+    Contact,
+    Friction,
+    Geometry,
+    Load,
+    Material,
+    Mesh,
+    Obstacle,
+    Problem,
+    SolverOptions,
+    TimeGrid,
+)
+from barcontact.solvers.condensed import CondensedNewtonMatrix, FastShared, NodeJacobian
 from barcontact.stepping import Discretization
-
-from runhelpers import assert_products_match
 
 PLANAR = Obstacle(kind="planar", level=-0.1)
 CIRCULAR = Obstacle(kind="circular", center=(0.5, -1.0), radius=0.9)

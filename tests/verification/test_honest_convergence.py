@@ -6,14 +6,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from runhelpers import FAILING, run_cli, write
 
 import barcontact as bc
 from barcontact import stepping
 from barcontact.config import ConfigError
 from barcontact.contact.residuals import coulomb_residuals
 from barcontact.solvers.newton import NewtonReport, StepSolver
-
-from runhelpers import FAILING, run_cli, write
 
 #: No residual above this (relative) may be called converged.
 HARD_CAP = 1e-6

@@ -22,12 +22,11 @@ import copy
 
 import numpy as np
 import pytest
+from test_energy import CIRCULAR, PLANAR, Energy, my_gap
 
 import barcontact as bc
 from barcontact.contact.residuals import coulomb_residuals
 from barcontact.problem import Contact, Friction, Load, Mesh, Obstacle, Problem
-
-from test_energy import CIRCULAR, PLANAR, Energy, my_gap
 
 SEPARATED, STICK, SLIP = 0, 1, 2  # the documented status codes (results.StepRecord)
 TABLE = Obstacle(kind="table", x=(0.0, 0.4, 0.7, 1.0), y=(-0.12, -0.09, -0.1, -0.06))

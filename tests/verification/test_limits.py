@@ -14,11 +14,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import scipy.optimize as so
+from test_energy import CIRCULAR, PLANAR, Energy
 
 import barcontact as bc
 from barcontact.problem import Contact, Friction, Mesh, Problem
-
-from test_energy import CIRCULAR, PLANAR, Energy
 
 
 def signorini_forces(prob: Problem):

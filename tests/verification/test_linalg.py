@@ -6,12 +6,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import scipy.sparse as sp
+from test_energy import CIRCULAR, PLANAR, Energy
 
 import barcontact as bc
-from barcontact.solvers.linalg import make_solver
 from barcontact.problem import Contact, Friction, Mesh, Problem
-
-from test_energy import CIRCULAR, PLANAR, Energy
+from barcontact.solvers.linalg import make_solver
 
 
 def newton_like_system(nx=32, ny=4, seed=0):
@@ -91,7 +90,12 @@ def test_cgs_ilu_on_the_paper_mesh():
 
 def test_one_table_maps_every_solver_linear_value():
     from barcontact.problem import LINEAR_SOLVERS
-    from barcontact.solvers.linalg import BACK_ENDS, LINEAR_OPTIONS, SOLVERS, back_end_for
+    from barcontact.solvers.linalg import (
+        BACK_ENDS,
+        LINEAR_OPTIONS,
+        SOLVERS,
+        back_end_for,
+    )
 
     assert tuple(LINEAR_OPTIONS) == LINEAR_SOLVERS
     assert set(BACK_ENDS) == {"sparse-lu", "cgs-ilu"}

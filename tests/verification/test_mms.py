@@ -32,7 +32,15 @@ import numpy as np
 import pytest
 
 import barcontact as bc
-from barcontact.problem import Geometry, Load, Material, Mesh, Obstacle, Problem, TimeGrid
+from barcontact.problem import (
+    Geometry,
+    Load,
+    Material,
+    Mesh,
+    Obstacle,
+    Problem,
+    TimeGrid,
+)
 
 L, H = 1.0, 0.25
 A, B = 2e-3, 3e-2

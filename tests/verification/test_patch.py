@@ -136,8 +136,8 @@ def test_body_load_is_consistent_for_bilinear_density():
     # variable), and b_y = x y^2 + 1 integrates against M_i (degree 2 in y and in x).
     geo, mesh = Geometry(1.0, 0.2), Mesh(5, 3)
     grid = Grid(geo, mesh)
-    bx = lambda x, y: 1 + 2 * x - 3 * y + x * y  # noqa: E731
-    by = lambda x, y: x * y**2 + 1.0  # noqa: E731
+    bx = lambda x, y: 1 + 2 * x - 3 * y + x * y
+    by = lambda x, y: x * y**2 + 1.0
     F = body_load(grid, bx, by)
     ref = np.zeros(grid.n_dofs)
     g, wg = np.polynomial.legendre.leggauss(2)

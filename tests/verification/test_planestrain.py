@@ -27,14 +27,23 @@ import numpy as np
 import pytest
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
+from runhelpers import run_cli, write
 
 import barcontact as bc
+from barcontact.contact.residuals import coulomb_residuals
 from barcontact.fem import planestrain
 from barcontact.fem.assembly import nominal_load
-from barcontact.contact.residuals import coulomb_residuals
-from barcontact.problem import (Friction, Geometry, Load, Material, Mesh, Model,
-                                Obstacle, Problem, TimeGrid)
-from runhelpers import run_cli, write
+from barcontact.problem import (
+    Friction,
+    Geometry,
+    Load,
+    Material,
+    Mesh,
+    Model,
+    Obstacle,
+    Problem,
+    TimeGrid,
+)
 
 PS = Model("plane-strain")
 FAR = Obstacle(kind="planar", level=-100.0)  # never touched

@@ -24,15 +24,14 @@ import json
 import numpy as np
 import pytest
 import scipy.optimize as so
-
-import barcontact as bc
-from barcontact.io.hdf5 import read_result
-from barcontact.contact.residuals import coulomb_residuals
-from barcontact.problem import (Contact, Friction, Mesh, Model, Problem,
-                                TimeGrid)
-from barcontact.results import result_differences
 from runhelpers import run_cli, write
 from test_energy import CIRCULAR, PLANAR, Energy, my_gap
+
+import barcontact as bc
+from barcontact.contact.residuals import coulomb_residuals
+from barcontact.io.hdf5 import read_result
+from barcontact.problem import Contact, Friction, Mesh, Model, Problem, TimeGrid
+from barcontact.results import result_differences
 
 SEPARATED, STICK, SLIP = 0, 1, 2
 SIG = Contact(law="signorini")

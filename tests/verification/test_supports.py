@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from runhelpers import assert_products_match
 
 import barcontact as bc
 import barcontact.fem.fastdiag as fd
@@ -20,14 +21,23 @@ from barcontact.fem import assembly, planestrain
 from barcontact.fem.fastdiag import StripOperator
 from barcontact.fem.grid import Grid
 from barcontact.io.hdf5 import problem_from_dict, problem_to_dict
-from barcontact.problem import (Contact, Friction, Geometry, Load, Material, Mesh, Model,
-                                Obstacle, Problem, Supports, TimeGrid)
+from barcontact.problem import (
+    Contact,
+    Friction,
+    Geometry,
+    Load,
+    Material,
+    Mesh,
+    Model,
+    Obstacle,
+    Problem,
+    Supports,
+    TimeGrid,
+)
 from barcontact.solvers.condensed import FastPath
 from barcontact.solvers.linalg import make_solver
 from barcontact.solvers.newton import StepSolver
 from barcontact.stepping import Discretization, uses_fast_path
-
-from runhelpers import assert_products_match
 
 ROOT = Path(__file__).resolve().parents[2]
 KINDS = ("clamped", "simple", "free")

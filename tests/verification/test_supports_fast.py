@@ -8,19 +8,33 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from runhelpers import assert_products_match
 
 import barcontact as bc
 import barcontact.fem.fastdiag as fd
 from barcontact.fem.fastdiag import StripOperator
 from barcontact.fem.supports import fast_ends
-from barcontact.problem import (Contact, Friction, Geometry, Load, Material, Mesh, Obstacle,
-                                Problem, Supports, TimeGrid)
-from barcontact.solvers.condensed import CondensedNewtonMatrix, FastPath, FastShared, NodeJacobian
+from barcontact.problem import (
+    Contact,
+    Friction,
+    Geometry,
+    Load,
+    Material,
+    Mesh,
+    Obstacle,
+    Problem,
+    Supports,
+    TimeGrid,
+)
+from barcontact.solvers.condensed import (
+    CondensedNewtonMatrix,
+    FastPath,
+    FastShared,
+    NodeJacobian,
+)
 from barcontact.solvers.linalg import make_solver
 from barcontact.solvers.newton import StepSolver
 from barcontact.stepping import Discretization, fast_path_applies
-
-from runhelpers import assert_products_match
 
 MIXED = {("clamped", "simple"): "DS", ("simple", "clamped"): "SD"}
 IDS = ["-".join(s) for s in MIXED]

@@ -16,17 +16,26 @@ import csv
 import io
 import math
 import time
+from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
 from ..contact.laws import SEPARATED, SLIP, STICK
 from ..fem.grid import Grid
-from ..problem import (Contact, Friction, Geometry, Load, Mesh, Model, Obstacle, Problem,
-                       TimeGrid)
 from ..io.atomic import atomic_write_text, save_figure
+from ..problem import (
+    Contact,
+    Friction,
+    Geometry,
+    Load,
+    Mesh,
+    Model,
+    Obstacle,
+    Problem,
+    TimeGrid,
+)
 
 # The module docstring's paragraphs after the first are printed into model-validity.md:
 # changing them changes the report.
@@ -392,5 +401,15 @@ def _plot(rows, path: Path) -> None:
     save_figure(fig, path, dpi=110)
 
 
-__all__ = ["scenario", "metrics", "compare", "cases", "solve_case", "run_study",
-           "write_study", "free_bending", "thresholds", "replace"]
+__all__ = [
+    "cases",
+    "compare",
+    "free_bending",
+    "metrics",
+    "replace",
+    "run_study",
+    "scenario",
+    "solve_case",
+    "thresholds",
+    "write_study",
+]

@@ -31,8 +31,18 @@ Kept for one release, for code that imported them from here: ``prepare_outdir``,
 from __future__ import annotations
 
 from ..io import outdir as _outdir
-from .common import (EXIT_INPUT, EXIT_NO_CONVERGENCE, EXIT_OK, EXIT_WRITE, ExitCode,
-                     Interrupted, Progress, UsageError, add_output_options, as_usage_error)
+from .common import (
+                     EXIT_INPUT,
+                     EXIT_NO_CONVERGENCE,
+                     EXIT_OK,
+                     EXIT_WRITE,
+                     ExitCode,
+                     Interrupted,
+                     Progress,
+                     UsageError,
+                     add_output_options,
+                     as_usage_error,
+)
 from .main import build_parser, main
 
 check_output_name = as_usage_error(_outdir.check_output_name)

@@ -88,8 +88,8 @@ def cmd_plot(args) -> int:
 
 def _read(outdir: Path):
     """The Result in OUTDIR/results.h5; UsageError for a sweep, a missing or bad file."""
-    from .common import UsageError
     from ..io.hdf5 import H5_NAME, ResultsDamagedError, ResultsFileError, read_result
+    from .common import UsageError
 
     h5 = outdir / H5_NAME
     if not h5.is_file() and (outdir / "sweep.json").is_file():

@@ -17,8 +17,14 @@ import sys
 import time
 from pathlib import Path
 
-from ..apps.sweep import (DEFAULT_CHUNK, SweepError, SweepInterrupted, SweepOutcome,
-                          SweepProgress, run_sweep)
+from ..apps.sweep import (
+    DEFAULT_CHUNK,
+    SweepError,
+    SweepInterrupted,
+    SweepOutcome,
+    SweepProgress,
+    run_sweep,
+)
 from ..io.outdir import OutdirError
 from . import EXIT_NO_CONVERGENCE, EXIT_OK, UsageError
 

@@ -30,9 +30,19 @@ The basic workflow is:
     [1, 0]
 """
 
-from .laws import (BRANCH_MARGIN, SEPARATED, SLIP, STATUS_NAMES, STICK, classify,
-                   friction_projection, law_weights, normal_pressure, penetration,
-                   signorini_projection)
+from .laws import (
+                   BRANCH_MARGIN,
+                   SEPARATED,
+                   SLIP,
+                   STATUS_NAMES,
+                   STICK,
+                   classify,
+                   friction_projection,
+                   law_weights,
+                   normal_pressure,
+                   penetration,
+                   signorini_projection,
+)
 from .obstacles import gap, surface
 from .residuals import coulomb_residuals
 

@@ -34,15 +34,35 @@ The basic workflow is:
 """
 
 from .assembly import body_load, nominal_load, quadrature_points, scatter, stiffness
-from .element import element_stiffness, element_stresses, shape_M, shape_N, strain_matrix
+from .element import (
+    element_stiffness,
+    element_stresses,
+    shape_M,
+    shape_N,
+    strain_matrix,
+)
 from .fastdiag import StripOperator
 from .grid import Grid
 from .models import MODELS, BarModel, PlaneStrainModel, bottom_u_diagonal, model_for
 from .planestrain import PlaneStrainGrid
 
 __all__ = [
-    "BarModel", "Grid", "MODELS", "PlaneStrainGrid", "PlaneStrainModel", "StripOperator",
-    "body_load", "bottom_u_diagonal", "element_stiffness", "element_stresses", "model_for",
-    "nominal_load", "quadrature_points", "scatter", "shape_M", "shape_N", "stiffness",
+    "MODELS",
+    "BarModel",
+    "Grid",
+    "PlaneStrainGrid",
+    "PlaneStrainModel",
+    "StripOperator",
+    "body_load",
+    "bottom_u_diagonal",
+    "element_stiffness",
+    "element_stresses",
+    "model_for",
+    "nominal_load",
+    "quadrature_points",
+    "scatter",
+    "shape_M",
+    "shape_N",
+    "stiffness",
     "strain_matrix",
 ]

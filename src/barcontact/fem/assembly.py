@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 import scipy.sparse as sp
 
-from .element import element_stiffness, shape_M, shape_N
-from .grid import Grid
 from ..config import SCHEMA
 from ..problem import Load, Problem
+from .element import element_stiffness, shape_M, shape_N
+from .grid import Grid
 
 
 def scatter(Ke: np.ndarray, dofs: np.ndarray, n_dofs: int) -> sp.csr_matrix:

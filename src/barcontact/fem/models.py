@@ -9,9 +9,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..problem import Problem
 from . import assembly, element, planestrain
 from .grid import Grid
-from ..problem import Problem
 
 
 class BarModel:

@@ -19,9 +19,9 @@ from functools import cached_property
 import numpy as np
 import scipy.sparse as sp
 
+from ..problem import Material
 from .element import ETA_K, XI_K
 from .grid import Grid
-from ..problem import Material
 
 _G2 = np.array([-1.0, 1.0]) / np.sqrt(3.0)
 

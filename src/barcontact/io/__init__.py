@@ -24,9 +24,21 @@ from __future__ import annotations
 
 import importlib
 
-from .atomic import atomic_write, atomic_write_bytes, atomic_write_text, save_figure, temp_file
-from .outdir import (OutdirError, check_outdir, check_output_name, prepare_outdir,
-                     release_all, resume_outdir)
+from .atomic import (
+    atomic_write,
+    atomic_write_bytes,
+    atomic_write_text,
+    save_figure,
+    temp_file,
+)
+from .outdir import (
+    OutdirError,
+    check_outdir,
+    check_output_name,
+    prepare_outdir,
+    release_all,
+    resume_outdir,
+)
 from .xdmf import write_xdmf, xdmf_text
 
 #: The names of the modules that need NumPy, the results or h5py, imported on first use

@@ -12,8 +12,9 @@ is written outside the target's directory.  :func:`atomic_write_text`,
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable, IO
+from typing import IO
 
 
 def temp_file(path: Path) -> tuple[int, str]:

@@ -208,7 +208,7 @@ _HELD: list[Lock] = []
 def release_all() -> None:
     """Release every OUTDIR lock of this process, removing its temporaries first; the
     CLI calls it when a command ends, however it ends."""
-    for lock in list(_HELD):
+    for lock in _HELD:
         try:
             lock.release()
         except OSError:
@@ -233,7 +233,7 @@ def _write_marker(path: Path, command: str) -> None:
     from .._version import __version__
     from .atomic import atomic_write_text
 
-    created = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
+    created = datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds")
     atomic_write_text(path / MARKER, json.dumps(
         {"command": command, "version": __version__, "created": created}, indent=2) + "\n")
 

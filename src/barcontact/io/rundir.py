@@ -13,20 +13,37 @@ from __future__ import annotations
 import dataclasses
 import logging
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
 
 from .._version import __version__
 from ..results import Result, StepRecord
-from .xdmf import CONTACT_XDMF
-from .hdf5 import (CHECKPOINT_NAME, H5_NAME, XDMF_NAME, ResultsDamagedError, ResultsFileError,
-                   ResultsWriter, current_environment, environment_differences,
-                   problem_to_dict, read_environment, read_output_options, read_result,
-                   read_stored_config)
+from .hdf5 import (
+    CHECKPOINT_NAME,
+    H5_NAME,
+    XDMF_NAME,
+    ResultsDamagedError,
+    ResultsFileError,
+    ResultsWriter,
+    current_environment,
+    environment_differences,
+    problem_to_dict,
+    read_environment,
+    read_output_options,
+    read_result,
+    read_stored_config,
+)
 from .outdir import OutdirError, check_output_name, prepare_outdir, resume_outdir
-from .text import (CONTACT_NAME, HISTORY_NAME, SUMMARY_NAME, write_contact_csv,
-                   write_history_csv, write_summary)
+from .text import (
+    CONTACT_NAME,
+    HISTORY_NAME,
+    SUMMARY_NAME,
+    write_contact_csv,
+    write_history_csv,
+    write_summary,
+)
+from .xdmf import CONTACT_XDMF
 
 log = logging.getLogger("barcontact.run")
 
@@ -253,7 +270,7 @@ def _write_history_anyway(acc: Result, out: Path) -> None:
     it must not hide the interrupt (``resume`` writes it again)."""
     try:
         write_history_csv(acc, out / HISTORY_NAME)
-    except Exception:  # noqa: BLE001 - the interrupt is what the caller must see
+    except Exception:
         log.debug("history.csv not written after the interrupt", exc_info=True)
 
 

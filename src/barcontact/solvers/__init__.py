@@ -37,19 +37,68 @@ The basic workflow (what ``stepping.run`` does at every step, on the real K) is:
 """
 
 from .blas import blas_configuration, single_blas_thread
-from .condensed import (CondensedNewtonMatrix, CondensedStepSolver, FastPath, FastShared,
-                        LinearStats, NodeJacobian)
-from .linalg import (BACK_ENDS, LINEAR_OPTIONS, SOLVERS, LinearBackEnd, LinearOption,
-                     LinearSolverError, back_end_for, make_solver, make_system,
-                     newton_matrix, solve_cgs_ilu, solve_direct)
-from .newton import EPS, HARD_CAP, ROUNDING, ContactLine, Evaluation, NewtonReport, StepSolver
+from .condensed import (
+                        CondensedNewtonMatrix,
+                        CondensedStepSolver,
+                        FastPath,
+                        FastShared,
+                        LinearStats,
+                        NodeJacobian,
+)
+from .linalg import (
+                        BACK_ENDS,
+                        LINEAR_OPTIONS,
+                        SOLVERS,
+                        LinearBackEnd,
+                        LinearOption,
+                        LinearSolverError,
+                        back_end_for,
+                        make_solver,
+                        make_system,
+                        newton_matrix,
+                        solve_cgs_ilu,
+                        solve_direct,
+)
+from .newton import (
+                        EPS,
+                        HARD_CAP,
+                        ROUNDING,
+                        ContactLine,
+                        Evaluation,
+                        NewtonReport,
+                        StepSolver,
+)
 from .signorini import SignoriniLine, SignoriniStepSolver, penetration_tolerance
 
 __all__ = [
-    "BACK_ENDS", "CondensedNewtonMatrix", "CondensedStepSolver", "ContactLine", "EPS",
-    "Evaluation", "FastPath", "FastShared", "HARD_CAP", "LINEAR_OPTIONS", "LinearBackEnd",
-    "LinearOption", "LinearSolverError", "LinearStats", "NewtonReport", "NodeJacobian",
-    "ROUNDING", "SOLVERS", "SignoriniLine", "SignoriniStepSolver", "StepSolver",
-    "back_end_for", "blas_configuration", "make_solver", "make_system", "newton_matrix",
-    "penetration_tolerance", "single_blas_thread", "solve_cgs_ilu", "solve_direct",
+                        "BACK_ENDS",
+                        "EPS",
+                        "HARD_CAP",
+                        "LINEAR_OPTIONS",
+                        "ROUNDING",
+                        "SOLVERS",
+                        "CondensedNewtonMatrix",
+                        "CondensedStepSolver",
+                        "ContactLine",
+                        "Evaluation",
+                        "FastPath",
+                        "FastShared",
+                        "LinearBackEnd",
+                        "LinearOption",
+                        "LinearSolverError",
+                        "LinearStats",
+                        "NewtonReport",
+                        "NodeJacobian",
+                        "SignoriniLine",
+                        "SignoriniStepSolver",
+                        "StepSolver",
+                        "back_end_for",
+                        "blas_configuration",
+                        "make_solver",
+                        "make_system",
+                        "newton_matrix",
+                        "penetration_tolerance",
+                        "single_blas_thread",
+                        "solve_cgs_ilu",
+                        "solve_direct",
 ]

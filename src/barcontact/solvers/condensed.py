@@ -26,22 +26,20 @@ for the nodes whose branch changed since, refactorising when that rank grows too
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import contextlib
 import time
+from dataclasses import dataclass
 
 import numpy as np
 import scipy.linalg as sla
 
-from .absk import CachedAbsK
-from .blas import single_blas_thread
 from ..contact.laws import friction_projection, normal_pressure
 from ..fem.fastdiag import StripOperator
+from .absk import CachedAbsK
+from .blas import single_blas_thread
 from .linalg import LinearSolverError
-from .shared import SMALL_DENSE, FastShared  # noqa: F401  (re-exported: condensed.FastShared)
 from .newton import EPS, ROUNDING, ContactLine, Evaluation, NewtonReport, StepSolver
-
+from .shared import SMALL_DENSE, FastShared
 
 #: Condensed systems up to this size start every step from a fresh factorisation (see
 #: FastPath._solve).  Unbounded: `barcontact run --resume` promises bit-identical numbers,
@@ -127,7 +125,7 @@ class CondensedNewtonMatrix:
 
     def __init__(self, S: np.ndarray, op: StripOperator, c: np.ndarray,
                  stats: LinearStats | None = None, max_rank: int | None = None,
-                 shared: "FastShared | None" = None):
+                 shared: FastShared | None = None):
         self.S = S
         self.shared = shared
         self.op = op
@@ -388,7 +386,7 @@ class CondensedStepSolver(StepSolver):
     """``StepSolver`` on the condensed unknowns; ``newton`` and ``solve`` (the
     globalisation) are inherited, ``evaluate`` and ``scales`` work on the contact line."""
 
-    def __init__(self, fast: "FastPath", line: ContactLine, linear: CondensedNewtonMatrix,
+    def __init__(self, fast: FastPath, line: ContactLine, linear: CondensedNewtonMatrix,
                  tolerance: float, max_iterations: int):
         n, nu = line.c.size, linear.nu
         self.fast = fast
@@ -473,7 +471,7 @@ class FastPath:
     """The condensed solver of one Discretization; ``solve`` has the signature of
     ``StepSolver.solve`` on the full Newton vector X = [free displacements, ξ]."""
 
-    def __init__(self, disc, solver_options, shared: "FastShared | None" = None):
+    def __init__(self, disc, solver_options, shared: FastShared | None = None):
         self.disc = disc
         grid = disc.grid
         ny = grid.ny

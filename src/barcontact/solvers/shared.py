@@ -46,7 +46,7 @@ class FastShared:
         return (problem.geometry, problem.material, problem.mesh, problem.supports)
 
     @classmethod
-    def build(cls, disc) -> "FastShared":
+    def build(cls, disc) -> FastShared:
         t0 = time.perf_counter()
         grid, mat = disc.grid, disc.problem.material
         small = 2 * disc.grid.nx <= SMALL_DENSE

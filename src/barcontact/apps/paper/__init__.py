@@ -22,22 +22,73 @@ The command line (printing, progress, exit codes, OUTDIR) is ``barcontact.cli.pa
 
 from __future__ import annotations
 
-from .analysis import (CaseDiagnostics, LawErrors, LimitStudy, SignoriniStudy,
-                       asymptotic_range, case_diagnostics, limit_study, signorini_study)
-from .cases import (LAWS, LIMIT_STIFFNESS, OBSTACLES, OTHER_LAW, PAPER_MESH, PAPER_TABLE1,
-                    PRIMARY_LAW, QUICK_MESH, SIGNORINI, TABLE1_STIFFNESS, Case,
-                    distinct_cases, mesh_for, plan, signorini_case)
+from .analysis import (
+                       CaseDiagnostics,
+                       LawErrors,
+                       LimitStudy,
+                       SignoriniStudy,
+                       asymptotic_range,
+                       case_diagnostics,
+                       limit_study,
+                       signorini_study,
+)
+from .cases import (
+                       LAWS,
+                       LIMIT_STIFFNESS,
+                       OBSTACLES,
+                       OTHER_LAW,
+                       PAPER_MESH,
+                       PAPER_TABLE1,
+                       PRIMARY_LAW,
+                       QUICK_MESH,
+                       SIGNORINI,
+                       TABLE1_STIFFNESS,
+                       Case,
+                       distinct_cases,
+                       mesh_for,
+                       plan,
+                       signorini_case,
+)
 from .figures import FigureSpec, figure_specs
 from .report import PaperReport, Table1Summary, build_report, write_report
 from .run import PaperError, PaperProgress, PaperResult, check_arguments, run_paper
 from .solve import make_chunks, solve_chunk
 
 __all__ = [
-    "Case", "CaseDiagnostics", "FigureSpec", "LAWS", "LIMIT_STIFFNESS", "LawErrors",
-    "LimitStudy", "OBSTACLES", "OTHER_LAW", "PAPER_MESH", "PAPER_TABLE1", "PRIMARY_LAW",
-    "PaperError", "PaperProgress", "PaperReport", "PaperResult", "QUICK_MESH", "SIGNORINI",
-    "SignoriniStudy", "TABLE1_STIFFNESS", "Table1Summary", "asymptotic_range",
-    "build_report", "case_diagnostics", "check_arguments", "distinct_cases",
-    "figure_specs", "limit_study", "make_chunks", "mesh_for", "plan", "run_paper",
-    "signorini_case", "signorini_study", "solve_chunk", "write_report",
+                       "LAWS",
+                       "LIMIT_STIFFNESS",
+                       "OBSTACLES",
+                       "OTHER_LAW",
+                       "PAPER_MESH",
+                       "PAPER_TABLE1",
+                       "PRIMARY_LAW",
+                       "QUICK_MESH",
+                       "SIGNORINI",
+                       "TABLE1_STIFFNESS",
+                       "Case",
+                       "CaseDiagnostics",
+                       "FigureSpec",
+                       "LawErrors",
+                       "LimitStudy",
+                       "PaperError",
+                       "PaperProgress",
+                       "PaperReport",
+                       "PaperResult",
+                       "SignoriniStudy",
+                       "Table1Summary",
+                       "asymptotic_range",
+                       "build_report",
+                       "case_diagnostics",
+                       "check_arguments",
+                       "distinct_cases",
+                       "figure_specs",
+                       "limit_study",
+                       "make_chunks",
+                       "mesh_for",
+                       "plan",
+                       "run_paper",
+                       "signorini_case",
+                       "signorini_study",
+                       "solve_chunk",
+                       "write_report",
 ]

@@ -11,9 +11,20 @@ import numpy as np
 
 from ...contact.laws import SEPARATED, SLIP, STATUS_NAMES, STICK
 from ...results import ContactZones
-from .cases import (FIG_STIFFNESS, FIT_RANGE, LAWS, LIMIT_STIFFNESS, MU, OBSTACLES,
-                    OTHER_LAW, PAPER_TABLE1, PRIMARY_LAW, TABLE1_STIFFNESS, Case,
-                    signorini_case)
+from .cases import (
+    FIG_STIFFNESS,
+    FIT_RANGE,
+    LAWS,
+    LIMIT_STIFFNESS,
+    MU,
+    OBSTACLES,
+    OTHER_LAW,
+    PAPER_TABLE1,
+    PRIMARY_LAW,
+    TABLE1_STIFFNESS,
+    Case,
+    signorini_case,
+)
 
 #: Tolerance on the local slope (per decade) that defines the asymptotic range.
 SLOPE_TOLERANCE = 0.1

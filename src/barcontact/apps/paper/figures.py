@@ -16,9 +16,24 @@ import numpy as np
 
 from ...io.atomic import save_figure
 from .analysis import final, limit_study, signorini_study, table1_rows
-from .cases import (FIG_STIFFNESS, FIT_RANGE, LAWS, LIMIT_STIFFNESS, MU, OBSTACLES,
-                    OTHER_LAW, PANEL_FIGS, PANEL_STIFFNESS, PAPER_TABLE1, PRIMARY_LAW,
-                    PROFILE_STIFFNESS, SINGLE_FIGS, TABLE1_STIFFNESS, Case, signorini_case)
+from .cases import (
+    FIG_STIFFNESS,
+    FIT_RANGE,
+    LAWS,
+    LIMIT_STIFFNESS,
+    MU,
+    OBSTACLES,
+    OTHER_LAW,
+    PANEL_FIGS,
+    PANEL_STIFFNESS,
+    PAPER_TABLE1,
+    PRIMARY_LAW,
+    PROFILE_STIFFNESS,
+    SINGLE_FIGS,
+    TABLE1_STIFFNESS,
+    Case,
+    signorini_case,
+)
 
 DPI = 100
 #: Lower resolution for ``--quick`` (test runs): rasterising is most of the figure time.

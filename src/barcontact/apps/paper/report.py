@@ -9,13 +9,30 @@ nothing the report states: they only format and compare.
 
 from __future__ import annotations
 
-from .report_data import (SUSPICIOUS_ENTRY, PaperReport, RunInfo, Table1Summary,
-                          build_report, table1_summary)
-from .sections import (planar_verdict, section_diagnostics, section_errata,
-                       section_figures_5_8, section_figures_9_10, section_frictionless,
-                       section_header, section_history, section_stick_slip,
-                       section_suspicious_entry, section_table1, section_units,
-                       section_verdicts, table1_markdown)
+from .report_data import (
+    SUSPICIOUS_ENTRY,
+    PaperReport,
+    RunInfo,
+    Table1Summary,
+    build_report,
+    table1_summary,
+)
+from .sections import (
+    planar_verdict,
+    section_diagnostics,
+    section_errata,
+    section_figures_5_8,
+    section_figures_9_10,
+    section_frictionless,
+    section_header,
+    section_history,
+    section_stick_slip,
+    section_suspicious_entry,
+    section_table1,
+    section_units,
+    section_verdicts,
+    table1_markdown,
+)
 from .sections_limits import section_limit, section_signorini
 
 __all__ = ["SUSPICIOUS_ENTRY", "PaperReport", "RunInfo", "Table1Summary", "build_report",

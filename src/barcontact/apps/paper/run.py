@@ -10,16 +10,16 @@ import csv
 import dataclasses
 import io
 import time
+from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable
 
 import numpy as np
 
 from ..._version import __version__
 from ...io.atomic import atomic_write_text
-from .analysis import (CONTACT_COLUMNS, TABLE1_COLUMNS, case_diagnostics, contact_rows)
+from .analysis import CONTACT_COLUMNS, TABLE1_COLUMNS, case_diagnostics, contact_rows
 from .cases import distinct_cases, mesh_for, plan
 from .figures import DPI, QUICK_DPI, draw_task, figure_specs, warm_up
 from .report import PaperReport, RunInfo, build_report, table1_markdown, write_report

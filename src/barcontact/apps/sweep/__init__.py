@@ -19,30 +19,103 @@ Modules:
 
 from __future__ import annotations
 
-from ...config import CONFIG_KEYS, check_key, parse_set, parse_value, split_values, to_toml
-from .engines import (DASK_HINT, DEFAULT_CHUNK, THREAD_VARIABLES, DaskEngine, SerialEngine,
+from ...config import (
+                      CONFIG_KEYS,
+                      check_key,
+                      parse_set,
+                      parse_value,
+                      split_values,
+                      to_toml,
+)
+from .engines import (
+                      DASK_HINT,
+                      DEFAULT_CHUNK,
+                      THREAD_VARIABLES,
+                      DaskEngine,
+                      SerialEngine,
                       group_key,
-                      import_distributed, make_chunks, problem_diff, solve_chunk, solve_runs)
+                      import_distributed,
+                      make_chunks,
+                      problem_diff,
+                      solve_chunk,
+                      solve_runs,
+)
 from .errors import SweepError
 from .figures import plot_sweep
-from .plan import (MAX_RUNS, SweepPlan, SweepRun, build_runs, check_size, check_swept_values,
-                   expand, manifest, merged_config, plan, same_sweep, sweep_table)
-from .rundir import is_complete, read_run_dir, write_error, write_run_files
+from .plan import (
+                      MAX_RUNS,
+                      SweepPlan,
+                      SweepRun,
+                      build_runs,
+                      check_size,
+                      check_swept_values,
+                      expand,
+                      manifest,
+                      merged_config,
+                      plan,
+                      same_sweep,
+                      sweep_table,
+)
 from .run import SweepInterrupted, SweepOutcome, SweepProgress, run_sweep
-from .table import (METRIC_COLUMNS, SweepTable, contact_weights, failed_metrics, metrics,
-                    metrics_from_result, swept_value)
+from .rundir import is_complete, read_run_dir, write_error, write_run_files
+from .table import (
+                      METRIC_COLUMNS,
+                      SweepTable,
+                      contact_weights,
+                      failed_metrics,
+                      metrics,
+                      metrics_from_result,
+                      swept_value,
+)
 
 #: The former name of :func:`barcontact.config.to_toml`.
 toml_text = to_toml
 
 __all__ = [
-    "CONFIG_KEYS", "DASK_HINT", "DEFAULT_CHUNK", "THREAD_VARIABLES", "MAX_RUNS", "METRIC_COLUMNS",
-    "DaskEngine", "SerialEngine", "SweepError", "SweepInterrupted", "SweepOutcome",
-    "SweepPlan", "SweepProgress", "SweepRun", "SweepTable",
-    "build_runs", "check_key", "check_size", "check_swept_values", "contact_weights",
-    "expand", "failed_metrics", "group_key", "import_distributed", "is_complete",
-    "make_chunks", "manifest", "merged_config", "metrics", "metrics_from_result",
-    "parse_set", "parse_value", "plan", "plot_sweep", "problem_diff", "read_run_dir",
-    "run_sweep", "same_sweep", "solve_chunk", "solve_runs", "split_values", "sweep_table",
-    "swept_value", "toml_text", "write_error", "write_run_files",
+                      "CONFIG_KEYS",
+                      "DASK_HINT",
+                      "DEFAULT_CHUNK",
+                      "MAX_RUNS",
+                      "METRIC_COLUMNS",
+                      "THREAD_VARIABLES",
+                      "DaskEngine",
+                      "SerialEngine",
+                      "SweepError",
+                      "SweepInterrupted",
+                      "SweepOutcome",
+                      "SweepPlan",
+                      "SweepProgress",
+                      "SweepRun",
+                      "SweepTable",
+                      "build_runs",
+                      "check_key",
+                      "check_size",
+                      "check_swept_values",
+                      "contact_weights",
+                      "expand",
+                      "failed_metrics",
+                      "group_key",
+                      "import_distributed",
+                      "is_complete",
+                      "make_chunks",
+                      "manifest",
+                      "merged_config",
+                      "metrics",
+                      "metrics_from_result",
+                      "parse_set",
+                      "parse_value",
+                      "plan",
+                      "plot_sweep",
+                      "problem_diff",
+                      "read_run_dir",
+                      "run_sweep",
+                      "same_sweep",
+                      "solve_chunk",
+                      "solve_runs",
+                      "split_values",
+                      "sweep_table",
+                      "swept_value",
+                      "toml_text",
+                      "write_error",
+                      "write_run_files",
 ]

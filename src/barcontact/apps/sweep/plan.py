@@ -7,11 +7,20 @@ from __future__ import annotations
 import itertools
 import json
 import math
+from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Iterable, NamedTuple
+from typing import Any, NamedTuple
 
-from ...config import SCHEMA, ConfigError, _show, check_key, parse_config, parse_set, read_toml
+from ...config import (
+    SCHEMA,
+    ConfigError,
+    _show,
+    check_key,
+    parse_config,
+    parse_set,
+    read_toml,
+)
 from ...problem import Problem
 
 #: The most runs one sweep may have.  Each run is validated (about 20 µs) and listed in

@@ -8,14 +8,21 @@ import json
 import logging
 import os
 import signal
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Callable, NamedTuple
+from typing import NamedTuple
 
 from ...config import to_toml
-from ...io.outdir import Lock, check_output_name, open_existing, prepare
 from ...io.atomic import atomic_write_text
-from .engines import DEFAULT_CHUNK, DaskEngine, SerialEngine, import_distributed, make_chunks
+from ...io.outdir import Lock, check_output_name, open_existing, prepare
+from .engines import (
+    DEFAULT_CHUNK,
+    DaskEngine,
+    SerialEngine,
+    import_distributed,
+    make_chunks,
+)
 from .errors import SweepError
 from .figures import plot_sweep
 from .plan import SweepPlan, SweepRun, manifest, merged_config, plan, same_sweep

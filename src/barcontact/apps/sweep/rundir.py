@@ -10,8 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ...problem import Problem
 from ...io.atomic import atomic_write_text
+from ...problem import Problem
 from .table import metrics
 
 

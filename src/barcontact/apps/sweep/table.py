@@ -9,8 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ...problem import Problem
 from ...io.atomic import atomic_write_text
+from ...problem import Problem
 from .plan import SweepRun
 
 #: sweep.csv columns after ``run_id`` and the swept keys.

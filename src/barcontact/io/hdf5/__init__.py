@@ -23,10 +23,24 @@ from __future__ import annotations
 
 from ..xdmf import write_xdmf, xdmf_text
 from .environment import current_environment, environment_differences, read_environment
-from .reader import read_config_text, read_output_options, read_result, read_stored_config
-from .schema import (CHECKPOINT_NAME, FORMAT, FORMAT_VERSION, H5_NAME, XDMF_NAME,
+from .reader import (
+                     read_config_text,
+                     read_output_options,
+                     read_result,
+                     read_stored_config,
+)
+from .schema import (
+                     CHECKPOINT_NAME,
+                     FORMAT,
+                     FORMAT_VERSION,
+                     H5_NAME,
+                     XDMF_NAME,
                      ResultsDamagedError,
-                     ResultsFileError, problem_from_dict, problem_to_dict, step_group_name)
+                     ResultsFileError,
+                     problem_from_dict,
+                     problem_to_dict,
+                     step_group_name,
+)
 from .writer import ResultsWriter, remove_stale_temporaries, write_outputs, write_result
 
 __all__ = [

@@ -12,9 +12,22 @@ import numpy as np
 
 from ...contact.laws import penetration
 from ...results import Result
-from ..checksums import DIGEST_ATTR, RUN_ROOT_ATTRS, group_values, typed, unexpected, verify
-from .schema import (FORMAT, FORMAT_VERSION, ResultsDamagedError, ResultsFileError,
-                     problem_from_dict, step_group_name)
+from ..checksums import (
+    DIGEST_ATTR,
+    RUN_ROOT_ATTRS,
+    group_values,
+    typed,
+    unexpected,
+    verify,
+)
+from .schema import (
+    FORMAT,
+    FORMAT_VERSION,
+    ResultsDamagedError,
+    ResultsFileError,
+    problem_from_dict,
+    step_group_name,
+)
 
 log = logging.getLogger("barcontact.io.hdf5")
 

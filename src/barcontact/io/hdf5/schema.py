@@ -9,8 +9,20 @@ from __future__ import annotations
 import dataclasses
 import json
 
-from ...problem import (Contact, Friction, Geometry, Load, Material, Mesh, Model, Obstacle,
-                        Problem, SolverOptions, Supports, TimeGrid)
+from ...problem import (
+    Contact,
+    Friction,
+    Geometry,
+    Load,
+    Material,
+    Mesh,
+    Model,
+    Obstacle,
+    Problem,
+    SolverOptions,
+    Supports,
+    TimeGrid,
+)
 
 FORMAT = "barcontact-results"
 #: 2: every group carries a SHA-256 digest of its members (:mod:`..checksums`); 1: none.

@@ -39,13 +39,25 @@ from ...problem import Problem
 from ...results import Result, StepRecord
 from ..atomic import temp_file
 from ..checksums import seal
-from ..text import (CONTACT_NAME, HISTORY_NAME, SUMMARY_NAME, write_contact_csv,
-                    write_history_csv, write_summary)
+from ..text import (
+    CONTACT_NAME,
+    HISTORY_NAME,
+    SUMMARY_NAME,
+    write_contact_csv,
+    write_history_csv,
+    write_summary,
+)
 from ..xdmf import CONTACT_XDMF, write_series, write_xdmf, xdmf_step_grids
 from .environment import write_environment
-from .schema import (CHECKPOINT_NAME, FORMAT, FORMAT_VERSION, H5_NAME, XDMF_NAME,
-                     problem_to_dict, step_group_name)
-
+from .schema import (
+    CHECKPOINT_NAME,
+    FORMAT,
+    FORMAT_VERSION,
+    H5_NAME,
+    XDMF_NAME,
+    problem_to_dict,
+    step_group_name,
+)
 
 #: The longest time (s) that committed steps may stay in the page cache only.
 SYNC_INTERVAL_S = 1.0
@@ -324,7 +336,7 @@ class ResultsWriter:
     @classmethod
     def from_result(cls, outdir, result: Result, config_text: str | None,
                     environment: dict | None = None,
-                    options: OutputOptions | None = None) -> "ResultsWriter":
+                    options: OutputOptions | None = None) -> ResultsWriter:
         """A writer whose files start with the steps of ``result`` (``--resume``);
         ``result.solve_time_s`` (s) is the running total it continues.  The file is
         written afresh, so a partly written step of the file it continues is gone."""
