@@ -16,6 +16,21 @@ def scatter(Ke: np.ndarray, dofs: np.ndarray, n_dofs: int) -> sp.csr_matrix:
 
     Every element is the same a × b rectangle, so one K^e serves them all at once;
     duplicate (row, col) pairs are summed when the triplets become CSR.
+
+    Parameters
+    ----------
+    Ke : ndarray
+        (m, m) element matrix (units of the result, e.g. N/m per unit depth).
+    dofs : ndarray of int
+        (n_el, m) global DOF indices of each element, in the local order of ``Ke``.
+    n_dofs : int
+        Size of the global matrix.
+
+    Returns
+    -------
+    scipy.sparse.csr_matrix
+        (n_dofs, n_dofs) sum of ``Ke`` over the elements, duplicates summed; int32
+        indices while ``n_dofs`` fits.
     """
     m = Ke.shape[0]
     # 32-bit indices whenever they fit: the m² entries per element make the triplet
@@ -32,7 +47,21 @@ def scatter(Ke: np.ndarray, dofs: np.ndarray, n_dofs: int) -> sp.csr_matrix:
 
 
 def stiffness(grid: Grid, E1: float, E6: float) -> sp.csr_matrix:
-    """Global bar K (N/m per unit depth) over all DOFs, clamp not yet removed."""
+    """Global bar K (N/m per unit depth) over all DOFs, clamp not yet removed.
+
+    Parameters
+    ----------
+    grid : Grid
+    E1 : float
+        λ + 2δ (N/m²).
+    E6 : float
+        δ (N/m²).
+
+    Returns
+    -------
+    scipy.sparse.csr_matrix
+        (n_dofs, n_dofs) symmetric K (N/m per unit depth).
+    """
     return scatter(element_stiffness(grid.a, grid.b, E1, E6), grid.element_dofs, grid.n_dofs)
 
 
@@ -41,7 +70,24 @@ _GAUSS3 = np.polynomial.legendre.leggauss(3)
 
 def quadrature_points(grid: Grid):
     """3 × 3 Gauss points of every element: (xq, yq) of shape (n_el, 9) (m), weights
-    wq (9,) (m²), and the shape functions N (9, 4) and M (9, 2) there."""
+    wq (9,) (m²), and the shape functions N (9, 4) and M (9, 2) there.
+
+    Parameters
+    ----------
+    grid : Grid
+
+    Returns
+    -------
+    xq, yq : ndarray
+        (n_el, 9) coordinates of the Gauss points (m), elements in
+        ``grid.element_dofs`` order.
+    wq : ndarray
+        (9,) quadrature weights (m²), the same in every element.
+    N : ndarray
+        (9, 4) bilinear shape functions at the points.
+    M : ndarray
+        (9, 2) linear shape functions of w at the points.
+    """
     g, wg = _GAUSS3
     xi, eta = np.meshgrid(g, g, indexing="ij")
     wq = np.outer(wg, wg).ravel() * grid.a * grid.b / 4.0
@@ -54,7 +100,21 @@ def quadrature_points(grid: Grid):
 
 def body_load(grid: Grid, body_x, body_y) -> np.ndarray:
     """Consistent nodal loads (N per unit depth) of volume forces b_x(x, y) on u and
-    b_y(x, y) on w (N/m³), by 3 × 3 Gauss quadrature in every element."""
+    b_y(x, y) on w (N/m³), by 3 × 3 Gauss quadrature in every element.
+
+    Parameters
+    ----------
+    grid : Grid
+    body_x : callable or None
+        b_x(x, y) (N/m³), vectorised over arrays of x, y (m); None for none.
+    body_y : callable or None
+        b_y(x, y) (N/m³), likewise.
+
+    Returns
+    -------
+    ndarray
+        (n_dofs,) nodal loads (N per unit depth); zero where both are None.
+    """
     F = np.zeros(grid.n_dofs)
     xq, yq, wq, N, M = quadrature_points(grid)
     dofs = grid.element_dofs
@@ -74,6 +134,28 @@ def nominal_load(problem: Problem, grid: Grid, volume_load=body_load) -> np.ndar
     q φ(x_i) ω_i (nodal values of φ times the trapezoidal weights ω_i: the profile
     values stay linear parameters of the load).  ``volume_load`` assembles the model's
     body forces.
+
+    Parameters
+    ----------
+    problem : Problem
+        Its ``load``: tractions f = ``vertical``, q = ``horizontal`` (N/m²), ``profile``,
+        ``body_x``, ``body_y``.
+    grid : Grid
+        The bar's grid or the plane-strain grid (its ``top_vertical_dofs``,
+        ``top_u_dofs``).
+    volume_load : callable
+        ``volume_load(grid, body_x, body_y)`` → (n_dofs,) body loads; called only when a
+        body force is given.
+
+    Returns
+    -------
+    ndarray
+        (n_dofs,) F (N per unit depth), supports not removed.
+
+    Raises
+    ------
+    ConfigError
+        ``load.profile`` is invalid (from :func:`top_weights`).
     """
     weights = top_weights(problem.load, grid)
     F = np.zeros(grid.n_dofs)
@@ -87,7 +169,24 @@ def nominal_load(problem: Problem, grid: Grid, volume_load=body_load) -> np.ndar
 def top_weights(load: Load, grid: Grid) -> np.ndarray:
     """φ(x_i) ω_i (m) at the top nodes: the trapezoidal weights ω_i times the nodal
     values of ``load.profile`` (ω_i alone, untouched, without a profile).  A bad profile
-    raises the config's ConfigError."""
+    raises the config's ConfigError.
+
+    Parameters
+    ----------
+    load : Load
+        Its ``profile``: points (x (m), φ) interpolated linearly, or empty for none.
+    grid : Grid
+
+    Returns
+    -------
+    ndarray
+        (nx+1,) weights (m); ``grid.line_weights`` itself without a profile.
+
+    Raises
+    ------
+    ConfigError
+        ``load.profile`` fails the config schema's check.
+    """
     if not load.profile:
         return grid.line_weights
     pts = np.asarray(SCHEMA["load"]["profile"][0].check("load.profile", load.profile))
@@ -98,12 +197,25 @@ def load_parts(problem: Problem, grid: Grid, volume_load=body_load):
     """The nominal load (N per unit depth, all DOFs) split by history, or None when
     every part follows ``load.history`` (then :func:`nominal_load` is the whole load).
 
+    Parameters
+    ----------
+    problem : Problem
+        Its ``load`` and its histories.
+    grid : Grid
+    volume_load : callable
+        As for :func:`nominal_load`.
+
     Returns
     -------
     list of (history, ndarray) or None
         The vertical traction with ``load.vertical_history``, the horizontal one with
         ``load.horizontal_history``, and the body loads (if any) with ``load.history``;
         a history of None means ``load.history``.  A bad history raises ConfigError.
+
+    Raises
+    ------
+    ConfigError
+        A history or ``load.profile`` fails the config schema's check.
     """
     load = problem.load
     hist = {}

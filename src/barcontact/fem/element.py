@@ -24,18 +24,53 @@ ZETA_M = np.array([-1.0, 1.0])
 
 
 def shape_N(xi, eta) -> np.ndarray:
-    """Bilinear shape functions N_1..N_4 at local (ξ, η) ∈ [−1, 1]², shape (..., 4)."""
+    """Bilinear shape functions N_1..N_4 at local (ξ, η) ∈ [−1, 1]², shape (..., 4).
+
+    Parameters
+    ----------
+    xi, eta : float or array_like
+        Local coordinates ξ, η (dimensionless), of broadcastable shapes.
+
+    Returns
+    -------
+    ndarray
+        (..., 4) N_k = (1 + ξ_k ξ)(1 + η_k η)/4.
+    """
     xi, eta = np.asarray(xi)[..., None], np.asarray(eta)[..., None]
     return 0.25 * (1.0 + XI_K * xi) * (1.0 + ETA_K * eta)
 
 
 def shape_M(xi) -> np.ndarray:
-    """Linear shape functions M_1, M_2 of w at local ξ, shape (..., 2)."""
+    """Linear shape functions M_1, M_2 of w at local ξ, shape (..., 2).
+
+    Parameters
+    ----------
+    xi : float or array_like
+        Local coordinate ξ (dimensionless).
+
+    Returns
+    -------
+    ndarray
+        (..., 2) M_m = (1 + ζ_m ξ)/2.
+    """
     return 0.5 * (1.0 + ZETA_M * np.asarray(xi)[..., None])
 
 
 def strain_matrix(xi: float, eta: float, a: float, b: float) -> np.ndarray:
-    """B(ξ, η) of shape (2, 6) mapping [u^e, w^e] to [ε_xx, 2ε_xy] (1/m)."""
+    """B(ξ, η) of shape (2, 6) mapping [u^e, w^e] to [ε_xx, 2ε_xy] (1/m).
+
+    Parameters
+    ----------
+    xi, eta : float
+        Local coordinates in [−1, 1].
+    a, b : float
+        Element width and height (m).
+
+    Returns
+    -------
+    ndarray
+        (2, 6) B (1/m); row 0 ∂N/∂x on u, row 1 ∂N/∂y on u and ∂M/∂x on w.
+    """
     dn_dx = XI_K * (1.0 + ETA_K * eta) / (2.0 * a)
     dn_dy = ETA_K * (1.0 + XI_K * xi) / (2.0 * b)
     dm_dx = ZETA_M / a
@@ -50,6 +85,20 @@ def element_stiffness(a: float, b: float, E1: float, E6: float) -> np.ndarray:
     """Closed-form K^e (N/m per unit depth), 6 × 6, symmetric positive semi-definite.
 
     a, b: element width and height (m); E1 = λ + 2δ, E6 = δ (N/m²).
+
+    Parameters
+    ----------
+    a, b : float
+        Element width and height (m).
+    E1 : float
+        λ + 2δ (N/m²).
+    E6 : float
+        δ (N/m²).
+
+    Returns
+    -------
+    ndarray
+        (6, 6) K^e (N/m per unit depth) in the local order [u1, u2, u3, u4, w1, w2].
     """
     # ∫ ∂N_k/∂x ∂N_l/∂x dΩ = (b/6a) ξ_kξ_l (3 + η_kη_l)/2, and the same with x ↔ y.
     kxx = (b / (6.0 * a)) * np.outer(XI_K, XI_K) * (1.5 + 0.5 * np.outer(ETA_K, ETA_K))
@@ -70,6 +119,26 @@ def element_stresses(ue: np.ndarray, we: np.ndarray, a: float, b: float,
 
     ue: (n_el, 4) nodal u; we: (n_el, 2) nodal w (m).  Returns (n_el, 3) columns
     σ_xx = E1 u_x, σ_yy = λ u_x (ε_yy = 0), σ_xy = E6 (u_y + w_x).
+
+    Parameters
+    ----------
+    ue : ndarray
+        (n_el, 4) nodal u of each element (m), local order.
+    we : ndarray
+        (n_el, 2) nodal w of each element (m).
+    a, b : float
+        Element width and height (m).
+    lame_lambda : float
+        λ (N/m²).
+    E1 : float
+        λ + 2δ (N/m²).
+    E6 : float
+        δ (N/m²).
+
+    Returns
+    -------
+    ndarray
+        (n_el, 3) σ_xx, σ_yy, σ_xy (N/m²) at the element centres.
     """
     B = strain_matrix(0.0, 0.0, a, b)
     eps = np.concatenate([ue, we], axis=1) @ B.T
