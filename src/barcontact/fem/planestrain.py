@@ -27,7 +27,18 @@ _G2 = np.array([-1.0, 1.0]) / np.sqrt(3.0)
 
 
 def elasticity_matrix(material: Material) -> np.ndarray:
-    """Plane-strain D (N/m²) acting on [ε_xx, ε_yy, 2ε_xy]."""
+    """Plane-strain D (N/m²) acting on [ε_xx, ε_yy, 2ε_xy].
+
+    Parameters
+    ----------
+    material : Material
+        Its Lamé constants λ and δ (N/m²).
+
+    Returns
+    -------
+    ndarray
+        (3, 3) D (N/m²): [[λ+2δ, λ, 0], [λ, λ+2δ, 0], [0, 0, δ]].
+    """
     lam, mu = material.lame_lambda, material.lame_delta
     return np.array([[lam + 2 * mu, lam, 0.0], [lam, lam + 2 * mu, 0.0], [0.0, 0.0, mu]])
 
@@ -57,6 +68,17 @@ def element_stiffness(a: float, b: float, material: Material) -> np.ndarray:
 
     2 × 2 Gauss integrates every product exactly on a rectangle; the incompatible modes
     are condensed: K = K_dd − K_da K_aa⁻¹ K_ad.
+
+    Parameters
+    ----------
+    a, b : float
+        Element width and height (m).
+    material : Material
+
+    Returns
+    -------
+    ndarray
+        (8, 8) condensed K^e (N/m per unit depth), symmetric.
     """
     D = elasticity_matrix(material)
     Kdd, Kda, Kaa = np.zeros((8, 8)), np.zeros((8, 4)), np.zeros((4, 4))
@@ -75,31 +97,81 @@ class PlaneStrainGrid(Grid):
 
     @property
     def n_dofs(self) -> int:
+        """Number of DOFs in all: u and v at every grid node, 2 n_u (supports not removed).
+
+        Returns
+        -------
+        int
+        """
         return 2 * self.n_u
 
     def v_dof(self, i, j) -> np.ndarray:
-        """Global index of v at grid node (i, j)."""
+        """Global index of v at grid node (i, j).
+
+        Parameters
+        ----------
+        i : int or array_like of int
+            Line-node index 0..nx along x.
+        j : int or array_like of int
+            Row index 0..ny from the bottom fibre; broadcast against ``i``.
+
+        Returns
+        -------
+        ndarray
+            ``n_u + j * (nx + 1) + i``.
+        """
         return self.n_u + self.u_dof(i, j)
 
     def w_dof(self, i) -> np.ndarray:
-        """The "vertical displacement of the contact line": v at the bottom fibre."""
+        """The "vertical displacement of the contact line": v at the bottom fibre.
+
+        Parameters
+        ----------
+        i : int or array_like of int
+            Line-node index 0..nx.
+
+        Returns
+        -------
+        ndarray
+            Global index of v(x_i, −h), of the shape of ``i``.
+        """
         return self.v_dof(i, 0)
 
     @cached_property
     def element_dofs(self) -> np.ndarray:
-        """(nx*ny, 8) element DOFs [u1..u4, v1..v4], nodes counter-clockwise."""
+        """(nx*ny, 8) element DOFs [u1..u4, v1..v4], nodes counter-clockwise.
+
+        Returns
+        -------
+        ndarray
+            (nx*ny, 8) global DOF indices, elements in the bar grid's order.
+        """
         quads = Grid.element_dofs.func(self)[:, :4]
         return np.concatenate([quads, quads + self.n_u], axis=1)
 
     @cached_property
     def quads(self) -> np.ndarray:
+        """(nx*ny, 4) grid-node connectivity, counter-clockwise (for output).
+
+        Returns
+        -------
+        ndarray
+            (nx*ny, 4) grid-node indices (= the u DOFs of :attr:`element_dofs`).
+        """
         return self.element_dofs[:, :4]
 
     @cached_property
     def clamped_dofs(self) -> np.ndarray:
         """u and v on the whole section of a clamped end; v on the whole section of a
         simple end (the bar's w, one value per section, is fixed there; u stays free, so
-        the section may rotate and warp)."""
+        the section may rotate and warp).
+
+        Returns
+        -------
+        ndarray
+            Global DOF indices: the u of the clamped ends, then the v of the clamped and
+            the simple ends; empty where no end is supported.
+        """
         rows = np.arange(self.ny + 1)
         clamped = [self.u_dof(i, rows) for i in self._end_nodes("clamped")]
         fixed_v = [self.v_dof(i, rows) for i in self._end_nodes("clamped")
@@ -108,29 +180,84 @@ class PlaneStrainGrid(Grid):
 
     @cached_property
     def top_vertical_dofs(self) -> np.ndarray:
-        """v at the top edge, where the vertical traction f acts."""
+        """v at the top edge, where the vertical traction f acts.
+
+        Returns
+        -------
+        ndarray
+            (nx+1,) global DOF indices of v(x_i, h).
+        """
         return self.v_dof(np.arange(self.nx + 1), self.ny)
 
     def split(self, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Full DOF vector → (u of shape (ny+1, nx+1), v at the bottom fibre (nx+1,))."""
+        """Full DOF vector → (u of shape (ny+1, nx+1), v at the bottom fibre (nx+1,)).
+
+        Parameters
+        ----------
+        d : ndarray
+            (n_dofs,) DOF vector (m).
+
+        Returns
+        -------
+        u : ndarray
+            (ny+1, nx+1) u (m), row j at y_j.
+        w : ndarray
+            (nx+1,) v(x_i, −h) (m), the contact line's "w".
+        """
         u, v = self.fields(d)
         return u, v[0]
 
     def fields(self, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Full DOF vector → (u, v), each of shape (ny+1, nx+1) (m)."""
+        """Full DOF vector → (u, v), each of shape (ny+1, nx+1) (m).
+
+        Parameters
+        ----------
+        d : ndarray
+            (n_dofs,) DOF vector (m).
+
+        Returns
+        -------
+        u, v : ndarray
+            (ny+1, nx+1) each (m), row j at y_j (reshapes of ``d``, not copies).
+        """
         shape = (self.ny + 1, self.nx + 1)
         return d[: self.n_u].reshape(shape), d[self.n_u :].reshape(shape)
 
 
 def stiffness(grid: PlaneStrainGrid, material: Material) -> sp.csr_matrix:
-    """Global plane-strain K (N/m per unit depth) over all DOFs."""
+    """Global plane-strain K (N/m per unit depth) over all DOFs.
+
+    Parameters
+    ----------
+    grid : PlaneStrainGrid
+    material : Material
+
+    Returns
+    -------
+    scipy.sparse.csr_matrix
+        (n_dofs, n_dofs) symmetric K (N/m per unit depth), supports not yet removed.
+    """
     from .assembly import scatter
 
     return scatter(element_stiffness(grid.a, grid.b, material), grid.element_dofs, grid.n_dofs)
 
 
 def body_load(grid: PlaneStrainGrid, body_x, body_y) -> np.ndarray:
-    """Consistent nodal loads of volume forces b_x on u and b_y on v (N/m³), 3 × 3 Gauss."""
+    """Consistent nodal loads of volume forces b_x on u and b_y on v (N/m³), 3 × 3 Gauss.
+
+    Parameters
+    ----------
+    grid : PlaneStrainGrid
+    body_x : callable or None
+        b_x(x, y) (N/m³), vectorised over arrays of x, y (m); None for none.
+    body_y : callable or None
+        b_y(x, y) (N/m³), likewise.
+
+    Returns
+    -------
+    ndarray
+        (n_dofs,) nodal loads (N per unit depth); zero where both are None.
+    """
     from .assembly import quadrature_points
 
     F = np.zeros(grid.n_dofs)
@@ -146,7 +273,20 @@ def element_stresses(grid: PlaneStrainGrid, d: np.ndarray, material: Material) -
     """σ_xx, σ_yy, σ_xy at element centres (N/m²), shape (nx*ny, 3).
 
     The incompatible modes have zero gradient at the centre, so the nodal DOFs alone
-    give the centre strain."""
+    give the centre strain.
+
+    Parameters
+    ----------
+    grid : PlaneStrainGrid
+    d : ndarray
+        (n_dofs,) full DOF vector (m).
+    material : Material
+
+    Returns
+    -------
+    ndarray
+        (nx*ny, 3) σ_xx, σ_yy, σ_xy (N/m²), elements in ``grid.element_dofs`` order.
+    """
     Bd, _ = _b_matrices(0.0, 0.0, grid.a, grid.b)
     eps = d[grid.element_dofs] @ Bd.T
     sig = eps @ elasticity_matrix(material).T
