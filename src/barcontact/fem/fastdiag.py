@@ -201,7 +201,21 @@ class StripOperator:
         return self.cells - self.nodes if self.pencil == "ND" else self.nodes
 
     def sig(self, y):
-        """Σ y with Σ[i, k] = sin(θ_k i), along axis 0."""
+        """Σ y with Σ[i, k] = sin(θ_k i), along axis 0.
+
+        Dense product below ``DENSE_TRANSFORM_MAX`` nodes, else a DST (type I for "DD",
+        type II otherwise, reversed for "ND").
+
+        Parameters
+        ----------
+        y : ndarray
+            (nx,) or (nx, m): one value per mode k along axis 0.
+
+        Returns
+        -------
+        ndarray
+            Of the shape of ``y``: one value per free node i (``nodes``) along axis 0.
+        """
         if self._dense:
             return self._Sig @ y
         if self.pencil == "DD":
@@ -210,7 +224,18 @@ class StripOperator:
         return out[::-1] if self.pencil == "ND" else out
 
     def sigT(self, f):
-        """Σᵀ f along axis 0."""
+        """Σᵀ f along axis 0.
+
+        Parameters
+        ----------
+        f : ndarray
+            (nx,) or (nx, m): one value per free node i along axis 0.
+
+        Returns
+        -------
+        ndarray
+            Of the shape of ``f``: one value per mode k along axis 0.
+        """
         if self._dense:
             return self._Sig.T @ f
         if self.pencil == "DD":  # Σ is symmetric
@@ -225,24 +250,69 @@ class StripOperator:
         return out
 
     def V(self, y):
-        """Modal → nodal displacement: V y."""
+        """Modal → nodal displacement: V y.
+
+        Parameters
+        ----------
+        y : ndarray
+            (nx,) or (nx, m) modal coefficients along axis 0.
+
+        Returns
+        -------
+        ndarray
+            Of the shape of ``y``: nodal values on ``nodes`` (m where ``y`` is a
+            displacement's coefficients), V = Σ diag(s).
+        """
         s = self.s if y.ndim == 1 else self.s[:, None]
         return self.sig(s * y)
 
     def VT(self, f):
-        """Nodal force → modal: Vᵀ f."""
+        """Nodal force → modal: Vᵀ f.
+
+        Parameters
+        ----------
+        f : ndarray
+            (nx,) or (nx, m) nodal forces on ``nodes`` (N per unit depth) along axis 0.
+
+        Returns
+        -------
+        ndarray
+            Of the shape of ``f``: modal components diag(s) Σᵀ f.
+        """
         s = self.s if f.ndim == 1 else self.s[:, None]
         return s * self.sigT(f)
 
     def PT(self, u):
-        """(Mx V)ᵀ u = Vᵀ Mx u: modal coefficients of a nodal displacement u."""
+        """(Mx V)ᵀ u = Vᵀ Mx u: modal coefficients of a nodal displacement u.
+
+        Parameters
+        ----------
+        u : ndarray
+            (nx,) or (nx, m) nodal displacement on ``nodes`` (m) along axis 0.
+
+        Returns
+        -------
+        ndarray
+            Of the shape of ``u``: y with V y = u (Vᵀ Mx V = I).
+        """
         mw = (self.m_k * self.s)
         mw = mw if u.ndim == 1 else mw[:, None]
         W = self.W if u.ndim == 1 else self.W[:, None]
         return mw * self.sigT(W * u)
 
     def P(self, y):
-        """(Mx V) y = W V diag(m) y: nodal force of modal coefficients y."""
+        """(Mx V) y = W V diag(m) y: nodal force of modal coefficients y.
+
+        Parameters
+        ----------
+        y : ndarray
+            (nx,) or (nx, m) modal coefficients along axis 0.
+
+        Returns
+        -------
+        ndarray
+            Of the shape of ``y``: values on ``nodes``.
+        """
         mw = (self.m_k * self.s)
         mw = mw if y.ndim == 1 else mw[:, None]
         W = self.W if y.ndim == 1 else self.W[:, None]
@@ -274,7 +344,20 @@ class StripOperator:
         return y[self.w_nodes if to_w else self.nodes]
 
     def Bx(self, w):
-        """Bx w with Bx[i, m] = ∫ φ_i φ_m' dx (nodes 1..nx, w_0 = 0)."""
+        """Bx w with Bx[i, m] = ∫ φ_i φ_m' dx (nodes 1..nx, w_0 = 0).
+
+        For ends other than "DN" the general form (w nodes → u nodes) is used.
+
+        Parameters
+        ----------
+        w : ndarray
+            (nw,) or (nw, m) values on ``w_nodes`` along axis 0.
+
+        Returns
+        -------
+        ndarray
+            (nx,) or (nx, m) values on ``nodes`` (Bx itself is dimensionless).
+        """
         if self.ends != "DN":
             return self._B_general(w)
         y = np.zeros_like(w)
@@ -284,7 +367,18 @@ class StripOperator:
         return y
 
     def BxT(self, v):
-        """Bxᵀ v."""
+        """Bxᵀ v.
+
+        Parameters
+        ----------
+        v : ndarray
+            (nx,) or (nx, m) values on ``nodes`` along axis 0.
+
+        Returns
+        -------
+        ndarray
+            (nw,) or (nw, m) values on ``w_nodes``.
+        """
         if self.ends != "DN":
             return self._B_general(v, transpose=True)
         y = np.zeros_like(v)
@@ -294,7 +388,18 @@ class StripOperator:
         return y
 
     def Ax(self, v):
-        """Ax v for v on the w nodes (K_ww = 2h E6 Ax)."""
+        """Ax v for v on the w nodes (K_ww = 2h E6 Ax).
+
+        Parameters
+        ----------
+        v : ndarray
+            (nw,) or (nw, m) values on ``w_nodes`` along axis 0.
+
+        Returns
+        -------
+        ndarray
+            Of the shape of ``v``: Ax v (1/m times the units of ``v``), free ends of w halved.
+        """
         return _tri_apply(v, self.Axw_d, self.Ax_o, 0)
 
     # ------------------------------------------------------ interior (tridiagonal)
@@ -322,23 +427,70 @@ class StripOperator:
 
     def interior_solve_modal(self, G):
         """Modal coefficients (nx, ny) of K_ii⁻¹ G for interior forces G of shape (ny, nx)
-        (rows j = 1..ny)."""
+        (rows j = 1..ny).
+
+        Parameters
+        ----------
+        G : ndarray
+            (ny, nx) interior forces (N per unit depth), row j − 1 for y-row j, columns
+            ``nodes``.
+
+        Returns
+        -------
+        ndarray
+            (nx, ny) modal coefficients of the interior displacement (see
+            :meth:`interior_from_modal`).
+        """
         return self._tri_solve_modal(self.VT(G.T))
 
     def interior_from_modal(self, Y):
-        """Nodal interior displacement (ny, nx) from modal coefficients (nx, ny)."""
+        """Nodal interior displacement (ny, nx) from modal coefficients (nx, ny).
+
+        Parameters
+        ----------
+        Y : ndarray
+            (nx, ny) modal coefficients, rows j = 1..ny along axis 1.
+
+        Returns
+        -------
+        ndarray
+            (ny, nx) interior u (m), row j − 1 for y-row j, columns ``nodes``.
+        """
         return self.V(Y).T
 
     def Kci_modal(self, Y):
         """K_ci applied to the interior field with modal coefficients Y: the forces on
-        [u_bottom, w] (nx + nw,)."""
+        [u_bottom, w] (nx + nw,).
+
+        Parameters
+        ----------
+        Y : ndarray
+            (nx, ny) modal coefficients of an interior displacement.
+
+        Returns
+        -------
+        ndarray
+            (nx + nw,) forces (N per unit depth), order [u_bottom (``nodes``), w
+            (``w_nodes``)].
+        """
         fu = self.P(self.c1 * Y[:, 0])
         fw = self.E6 * self.BxT(self.V(Y[:, -1]))
         return np.concatenate([fu, fw])
 
     def contact_modal(self, d_c):
         """(α, β): the interior RHS amplitudes of K_ic d_c per mode, on rows j = 1 (α) and
-        j = ny (β), so that K_ii⁻¹ K_ic d_c has modal coefficients α z1 + β zn."""
+        j = ny (β), so that K_ii⁻¹ K_ic d_c has modal coefficients α z1 + β zn.
+
+        Parameters
+        ----------
+        d_c : ndarray
+            (nx + nw,) contact displacement [u_bottom, w] (m).
+
+        Returns
+        -------
+        alpha, beta : ndarray
+            (nx,) each, one per mode.
+        """
         n = self.nx
         u, w = d_c[:n], d_c[n:n + self.nw]
         alpha = self.c1 * self.PT(u)
@@ -346,7 +498,21 @@ class StripOperator:
         return alpha, beta
 
     def interior_displacement_modal(self, d_c, Y0=None):
-        """Modal coefficients of K_ii⁻¹(F_i − K_ic d_c) where Y0 are those of K_ii⁻¹ F_i."""
+        """Modal coefficients of K_ii⁻¹(F_i − K_ic d_c) where Y0 are those of K_ii⁻¹ F_i.
+
+        Parameters
+        ----------
+        d_c : ndarray
+            (nx + nw,) contact displacement [u_bottom, w] (m).
+        Y0 : ndarray, optional
+            (nx, ny) modal coefficients of K_ii⁻¹ F_i (from :meth:`interior_solve_modal`);
+            None for F_i = 0.
+
+        Returns
+        -------
+        ndarray
+            (nx, ny) modal coefficients (a new array; ``Y0`` is not changed).
+        """
         al, be = self.contact_modal(d_c)
         Y = -(al[:, None] * self.Z1 + be[:, None] * self.Zn)
         if Y0 is not None:
@@ -354,14 +520,36 @@ class StripOperator:
         return Y
 
     def interior_norm_bound(self, d_c):
-        """An upper bound of ‖K_ii⁻¹ K_ic d_c‖₂ in O(nx log nx) (Σ is W-orthogonal)."""
+        """An upper bound of ‖K_ii⁻¹ K_ic d_c‖₂ in O(nx log nx) (Σ is W-orthogonal).
+
+        Parameters
+        ----------
+        d_c : ndarray
+            (nx + nw,) contact displacement [u_bottom, w] (m).
+
+        Returns
+        -------
+        float
+            The bound (m), ≥ 0.
+        """
         al, be = self.contact_modal(d_c)
         q = self.s**2 * (al * al * self._z11 + 2 * al * be * self._z1n + be * be * self._znn)
         return float(np.sqrt(self.cells * max(q.sum(), 0.0)))
 
     # ---------------------------------------------------------- Schur complement
     def S_matvec(self, d_c):
-        """S d_c for d_c = [u_bottom, w] (nx + nw,), in O(nx log nx)."""
+        """S d_c for d_c = [u_bottom, w] (nx + nw,), in O(nx log nx).
+
+        Parameters
+        ----------
+        d_c : ndarray
+            (nx + nw,) contact displacement [u_bottom (``nodes``), w (``w_nodes``)] (m).
+
+        Returns
+        -------
+        ndarray
+            (nx + nw,) S d_c (N per unit depth), same order.
+        """
         n, E6 = self.nx, self.E6
         u, w = d_c[:n], d_c[n:n + self.nw]
         uh = self.PT(u)
@@ -385,7 +573,14 @@ class StripOperator:
         return out[:, ::-1] if self.pencil == "ND" else out
 
     def schur_dense(self) -> np.ndarray:
-        """S as a dense (nx + nw)² array, order [u_bottom (``nodes``), w (``w_nodes``)]."""
+        """S as a dense (nx + nw)² array, order [u_bottom (``nodes``), w (``w_nodes``)].
+
+        Returns
+        -------
+        ndarray
+            (nx + nw, nx + nw) symmetric S (N/m per unit depth); its two diagonal blocks
+            are symmetrised against rounding.
+        """
         n, nw, E6 = self.nx, self.nw, self.E6
         W = self.W
         s2 = self.s**2
@@ -435,12 +630,36 @@ class StripOperator:
 
     # ------------------------------------------------------ matrix-free K and |K|
     def split_free(self, d):
-        """A free-DOF vector → (U of shape (ny+1, nx), w of shape (nx,))."""
+        """A free-DOF vector → (U of shape (ny+1, nx), w of shape (nw,)).
+
+        Parameters
+        ----------
+        d : ndarray
+            Free-DOF vector of length nx (ny+1) + nw, layout of the module docstring.
+
+        Returns
+        -------
+        U : ndarray
+            (ny+1, nx) u on rows j = 0..ny and ``nodes`` (a reshape of ``d``, not a copy).
+        w : ndarray
+            (nw,) w on ``w_nodes`` (a slice of ``d``).
+        """
         n, m = self.nx, self.ny + 1
         return d[: n * m].reshape(m, n), d[n * m:]
 
     def K_apply(self, d):
-        """K d for a free-DOF vector d."""
+        """K d for a free-DOF vector d.
+
+        Parameters
+        ----------
+        d : ndarray
+            Free-DOF vector of length nx (ny+1) + nw (m).
+
+        Returns
+        -------
+        ndarray
+            K d (N per unit depth), same length and layout.
+        """
         U, w = self.split_free(d)
         E1, E6 = self.E1, self.E6
         t = _tri_apply(U, self.Ax_d, self.Ax_o, 1)
@@ -454,7 +673,18 @@ class StripOperator:
         return np.concatenate([Ku.ravel(), Kw])
 
     def absK_apply(self, d):
-        """|K| d (entrywise absolute value of K) for a free-DOF vector d."""
+        """|K| d (entrywise absolute value of K) for a free-DOF vector d.
+
+        Parameters
+        ----------
+        d : ndarray
+            Free-DOF vector of length nx (ny+1) + nw.
+
+        Returns
+        -------
+        ndarray
+            |K| d, same length and layout (N/m per unit depth times the units of ``d``).
+        """
         U, w = self.split_free(d)
         E1, E6 = self.E1, self.E6
         n, m = self.nx, self.ny + 1
@@ -500,12 +730,26 @@ class StripOperator:
         return y
 
     def absK_norm(self) -> float:
-        """An upper bound of ‖|K|‖₂: the largest row sum of |K| (|K| is symmetric)."""
+        """An upper bound of ‖|K|‖₂: the largest row sum of |K| (|K| is symmetric).
+
+        Computed once, then cached on the operator.
+
+        Returns
+        -------
+        float
+            The bound (N/m per unit depth).
+        """
         if self._absK_norm is None:
             n = self.nx * (self.ny + 1) + self.nw
             self._absK_norm = float(self.absK_apply(np.ones(n)).max())
         return self._absK_norm
 
     def diagonal_bottom_u(self) -> np.ndarray:
-        """K's diagonal at the bottom-fibre u DOFs (``nodes``)."""
+        """K's diagonal at the bottom-fibre u DOFs (``nodes``).
+
+        Returns
+        -------
+        ndarray
+            (nx,) K_ii (N/m per unit depth), in the order of ``nodes``.
+        """
         return self.E1 * self.Ax_d * self.My_d[0] + self.E6 * self.Mx_d * self.Ay_d[0]
