@@ -203,7 +203,7 @@ class StripOperator:
     def sig(self, y):
         """Σ y with Σ[i, k] = sin(θ_k i), along axis 0.
 
-        Dense product below ``DENSE_TRANSFORM_MAX`` nodes, else a DST (type I for "DD",
+        A dense product up to ``DENSE_TRANSFORM_MAX`` free nodes, else a DST (type I for "DD",
         type II otherwise, reversed for "ND").
 
         Parameters
