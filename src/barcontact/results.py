@@ -80,7 +80,21 @@ class ContactZones:
 
     @classmethod
     def of(cls, status: np.ndarray, x: np.ndarray) -> ContactZones:
-        """The zones of a status vector (0 separated, 1 stick, 2 slip) at nodes x (m)."""
+        """The zones of a status vector (0 separated, 1 stick, 2 slip) at nodes x (m).
+
+        Parameters
+        ----------
+        status : ndarray of int, shape (n,)
+            Contact status per node: 0 separated, 1 stick, 2 slip.
+        x : ndarray, shape (n,)
+            Coordinates of the nodes (m).
+
+        Returns
+        -------
+        ContactZones
+            The counts, runs and zone measures; without contact nodes only the counts are
+            set (``x_first``, ``x_last``, ``stick_centroid`` NaN).
+        """
         st, x = np.asarray(status), np.asarray(x)
         contact = np.flatnonzero(st != SEPARATED)
         stick = np.flatnonzero(st == STICK)
@@ -178,6 +192,12 @@ class Result:
             The converged state; ``rec.newton`` is its ``NewtonReport``.
         bisections : list of dict
             The bisections of this step, {t_from, t_to, depth} (s, s, count).
+
+        Returns
+        -------
+        None
+            On return the step's fields and Newton report are appended to the history, and
+            ``rec.bisections`` holds copies of ``bisections``.
         """
         self.steps.append(rec.step)
         self.times.append(rec.time)
@@ -205,6 +225,12 @@ class Result:
             Its report; the message and the last five residuals are kept.
         bisections : list of dict
             The bisections tried on it.
+
+        Returns
+        -------
+        None
+            On return ``converged`` is False, ``failed_step`` is ``step``, and ``message``,
+            ``last_residuals``, ``last_stages`` describe the failure.
         """
         self.converged = False
         self.failed_step = step
@@ -222,52 +248,111 @@ class Result:
     @property
     def u(self) -> np.ndarray:
         """Horizontal displacement u (m) at every grid node, shape (n_steps, ny+1, nx+1);
-        shape (0,) before the first step."""
+        shape (0,) before the first step.
+
+        Returns
+        -------
+        ndarray
+            A fresh array on every access (m).
+        """
         return self._stacked("u")
 
     @property
     def w(self) -> np.ndarray:
         """Vertical displacement w of the contact line (m), shape (n_steps, nx+1); for
-        plane strain v(x, −h)."""
+        plane strain v(x, −h).
+
+        Returns
+        -------
+        ndarray
+            A fresh array on every access (m); shape (0,) before the first step.
+        """
         return self._stacked("w")
 
     @property
     def penetration(self) -> np.ndarray:
         """Signed penetration −w − g (m) at the bottom nodes, shape (n_steps, nx+1);
-        positive inside the foundation."""
+        positive inside the foundation.
+
+        Returns
+        -------
+        ndarray
+            A fresh array on every access (m); shape (0,) before the first step.
+        """
         return self._stacked("penetration")
 
     @property
     def pressure(self) -> np.ndarray:
         """Normal pressure p_i (N/m² for the distributed and Signorini laws, N/m per unit
-        depth for the nodal law), shape (n_steps, nx+1)."""
+        depth for the nodal law), shape (n_steps, nx+1).
+
+        Returns
+        -------
+        ndarray
+            A fresh array on every access (N/m² or N/m); shape (0,) before the first step.
+        """
         return self._stacked("pressure")
 
     @property
     def traction(self) -> np.ndarray:
-        """Tangential traction ξ_i (the units of ``pressure``), shape (n_steps, nx+1)."""
+        """Tangential traction ξ_i (the units of ``pressure``), shape (n_steps, nx+1).
+
+        Returns
+        -------
+        ndarray
+            A fresh array on every access (N/m² or N/m); shape (0,) before the first step.
+        """
         return self._stacked("traction")
 
     @property
     def status(self) -> np.ndarray:
         """Contact status per bottom node, int8: 0 separated, 1 stick, 2 slip; shape
-        (n_steps, nx+1)."""
+        (n_steps, nx+1).
+
+        Returns
+        -------
+        ndarray of int8
+            A fresh array on every access; shape (0,) before the first step.
+        """
         return self._stacked("status")
 
     @property
     def stress(self) -> np.ndarray:
-        """σ_xx, σ_yy, σ_xy at element centres (N/m²), shape (n_steps, ny, nx, 3)."""
+        """σ_xx, σ_yy, σ_xy at element centres (N/m²), shape (n_steps, ny, nx, 3).
+
+        Returns
+        -------
+        ndarray
+            A fresh array on every access (N/m²); shape (0,) before the first step.
+        """
         return self._stacked("stress")
 
     @property
     def v(self) -> np.ndarray:
         """Vertical displacement field v (m), shape (n_steps, ny+1, nx+1), plane-strain
-        model only; shape (0,) for the bar, whose w does not depend on y."""
+        model only; shape (0,) for the bar, whose w does not depend on y.
+
+        Returns
+        -------
+        ndarray
+            A fresh array on every access (m).
+        """
         return self._stacked("v")
 
     # ------------------------------------------------------------- summaries
     def summary(self) -> dict:
-        """The keys of summary.json (docs/results-format.md)."""
+        """The keys of summary.json (docs/results-format.md).
+
+        Returns
+        -------
+        dict
+            ``converged``, ``steps_completed``, ``steps``; after at least one step the last
+            step's ``max_penetration`` (m), ``tip_deflection`` (m) and ``n_stick``,
+            ``n_slip``, ``n_separated``; ``newton_iterations``, ``solve_time_s`` (s),
+            ``bisections``; when the run failed ``failed_step``, ``message`` and
+            ``last_residuals`` (:func:`labelled_residuals`); ``rounding_limited_steps``,
+            ``max_relative_residual`` (None without residuals) and ``warnings``.
+        """
         out = {
             "converged": self.converged,
             "steps_completed": len(self.steps),
@@ -304,6 +389,10 @@ class Result:
 
         Computed from the stored steps on every access, so a solved, a resumed and a
         read-back Result (``read_result``) state the same warnings.
+
+        Returns
+        -------
+        list of str
         """
         return validity_warnings(self)
 
@@ -344,7 +433,13 @@ class Result:
 
     def law_weights(self) -> np.ndarray:
         """c_i of the contact law at each bottom node (m for the distributed and
-        Signorini laws, 1 for the nodal law; docs/model.md)."""
+        Signorini laws, 1 for the nodal law; docs/model.md).
+
+        Returns
+        -------
+        ndarray, shape (nx+1,)
+            The weights c_i (m, or dimensionless for the nodal law).
+        """
         from .contact.laws import law_weights
         from .fem.models import model_for
 
@@ -358,23 +453,78 @@ class Result:
         The one contact quantity the three laws share: under the nodal law p_i is
         already a force (c_i = 1), under the distributed and Signorini laws a pressure
         (c_i = ω_i, the trapezoidal weight).
+
+        Parameters
+        ----------
+        index : int, optional
+            Index into the stored (converged) steps; default the last.
+
+        Returns
+        -------
+        ndarray, shape (nx+1,)
+            c_i p_i at every bottom node (N/m per unit depth).
+
+        Raises
+        ------
+        IndexError
+            When no step is stored at ``index``.
         """
         return self.law_weights() * np.asarray(self.records["pressure"][index])
 
     def contact_force(self) -> np.ndarray:
         """The total contact force Σ_i c_i p_i (N/m per unit depth) at every stored
-        step, shape (n_steps,); see :meth:`nodal_contact_forces`."""
+        step, shape (n_steps,); see :meth:`nodal_contact_forces`.
+
+        Returns
+        -------
+        ndarray, shape (n_steps,)
+            The total contact force per step (N/m); empty before the first step.
+        """
         if not self.records["pressure"]:
             return np.zeros(0)
         return np.sum(self.law_weights() * np.stack(self.records["pressure"]), axis=1)
 
     def zones(self, step: int = -1) -> ContactZones:
         """The stick / slip / separated zones of the bottom nodes at a stored step
-        (an index into the converged steps; default the last)."""
+        (an index into the converged steps; default the last).
+
+        Parameters
+        ----------
+        step : int, optional
+            Index into the converged steps (not the nominal step number); default the last.
+
+        Returns
+        -------
+        ContactZones
+            :meth:`ContactZones.of` of that step's status at the bottom nodes ``x``.
+
+        Raises
+        ------
+        IndexError
+            When no step is stored at ``step``.
+        """
         return ContactZones.of(self.records["status"][step], self.x)
 
     def contact_rows(self, index: int = -1) -> list[dict]:
-        """One dict per bottom node at a stored step (default: the last)."""
+        """One dict per bottom node at a stored step (default: the last).
+
+        Parameters
+        ----------
+        index : int, optional
+            Index into the stored (converged) steps; default the last.
+
+        Returns
+        -------
+        list of dict
+            One dict per bottom node with the keys of :data:`CONTACT_COLUMNS`: ``x``, ``w``,
+            ``u``, ``gap``, ``penetration`` (m), ``pressure``, ``traction`` (N/m² or N/m) and
+            ``status`` (its name).
+
+        Raises
+        ------
+        IndexError
+            When no step is stored at ``index``.
+        """
         w = self.records["w"][index]
         u = self.records["u"][index][0]
         rows = []
@@ -456,6 +606,19 @@ def result_differences(a: Result, b: Result, ignore=("solve_time_s",)) -> list[s
 
     ``solve_time_s`` is a wall-clock time and is ignored by default; ``last_stages`` is
     compared only when both Results know them (a Result read from results.h5 does not).
+
+    Parameters
+    ----------
+    a, b : Result
+        The two Results to compare.
+    ignore : iterable of str, optional
+        Names of Result fields not compared; default ``("solve_time_s",)``.
+
+    Returns
+    -------
+    list of str
+        The names of the differing fields, ``records['<name>']`` for a differing stacked
+        record; empty when the Results are equal.
     """
     import dataclasses
 

@@ -77,17 +77,42 @@ class Discretization:
 
     @property
     def signorini(self) -> bool:
-        """Rigid foundation: p is an unknown (signorini.py)."""
+        """Rigid foundation: p is an unknown (signorini.py).
+
+        Returns
+        -------
+        bool
+            True when ``problem.contact.law`` is ``"signorini"``.
+        """
         return self.problem.contact.law == "signorini"
 
     @property
     def state_size(self) -> int:
-        """Length of the Newton vector X = [d, ξ] (penalty laws) or [d, ξ, p] (Signorini)."""
+        """Length of the Newton vector X = [d, ξ] (penalty laws) or [d, ξ, p] (Signorini).
+
+        Returns
+        -------
+        int
+            n_free + n_c (penalty laws) or n_free + 2 n_c (Signorini), n_c the contact nodes.
+        """
         return self.n_free + (2 if self.signorini else 1) * self.contact_nodes.size
 
     def pressure(self, X: np.ndarray, w: np.ndarray) -> np.ndarray:
         """p at every bottom node 0..nx (N/m² or N/m): the law's function of w, or the
-        Signorini multipliers (0 at the clamped node, which carries no unknown)."""
+        Signorini multipliers (0 at the clamped node, which carries no unknown).
+
+        Parameters
+        ----------
+        X : ndarray, shape (state_size,)
+            The Newton vector; only its p block is read, and only for Signorini.
+        w : ndarray, shape (nx+1,)
+            Vertical displacement of the bottom nodes (m); used by the penalty laws.
+
+        Returns
+        -------
+        ndarray, shape (nx+1,)
+            The contact pressure at the bottom nodes (N/m² or N/m).
+        """
         if not self.signorini:
             return normal_pressure(w, self.g_all, self.problem.contact.stiffness)[0]
         p = np.zeros(self.grid.nx + 1)
@@ -96,23 +121,59 @@ class Discretization:
 
     @cached_property
     def K_full(self):
-        """Global K over all DOFs (sparse CSR), assembled on first use."""
+        """Global K over all DOFs (sparse CSR), assembled on first use.
+
+        Returns
+        -------
+        sparse matrix, shape (n_dofs, n_dofs)
+            The stiffness of the model (N/m per unit depth), cached after the first call.
+        """
         return self.model.stiffness(self.grid, self.problem.material)
 
     @cached_property
     def K(self):
-        """K on the free DOFs (sparse CSR), assembled on first use."""
+        """K on the free DOFs (sparse CSR), assembled on first use.
+
+        Returns
+        -------
+        scipy.sparse.csr_matrix, shape (n_free, n_free)
+            The rows and columns of :attr:`K_full` at ``grid.free_dofs``, cached.
+        """
         free = self.grid.free_dofs
         return self.K_full[free][:, free].tocsr()
 
     def load(self, t: float) -> np.ndarray:
-        """Free part of the load vector at time t (s)."""
+        """Free part of the load vector at time t (s).
+
+        Parameters
+        ----------
+        t : float
+            Time (s); the load factor is ``problem.load.factor(t, time.final)`` (per load part
+            where the load has several).
+
+        Returns
+        -------
+        ndarray, shape (n_free,)
+            The load vector on the free DOFs (N per unit depth).
+        """
         load, final, free = self.problem.load, self.problem.time.final, self.grid.free_dofs
         if self.load_parts is None:
             return float(load.factor(t, final)) * self.F_nominal[free]
         return sum(float(load.factor(t, final, h)) * F[free] for h, F in self.load_parts)
 
     def full_displacement(self, d_free: np.ndarray) -> np.ndarray:
+        """The displacement vector over all DOFs, zero on the fixed ones.
+
+        Parameters
+        ----------
+        d_free : ndarray, shape (n_free,)
+            Displacements of the free DOFs (m).
+
+        Returns
+        -------
+        ndarray, shape (n_dofs,)
+            ``d_free`` at ``grid.free_dofs``, 0 elsewhere (m).
+        """
         d = np.zeros(self.grid.n_dofs)
         d[self.grid.free_dofs] = d_free
         return d
@@ -120,7 +181,28 @@ class Discretization:
 
 def record_step(disc: Discretization, n: int, t: float, X: np.ndarray,
                 u_prev_bottom: np.ndarray, report: NewtonReport) -> StepRecord:
-    """Post-process the converged state at t_n into the quantities of a Result."""
+    """Post-process the converged state at t_n into the quantities of a Result.
+
+    Parameters
+    ----------
+    disc : Discretization
+    n : int
+        Step number (1-based).
+    t : float
+        Time t_n of the step (s).
+    X : ndarray, shape (disc.state_size,)
+        The converged Newton vector of the step.
+    u_prev_bottom : ndarray, shape (nx+1,)
+        Horizontal displacement of the bottom nodes at the start of the (last sub-)step
+        (m); the status rule uses the increment from it.
+    report : NewtonReport
+        The Newton report of the step.
+
+    Returns
+    -------
+    StepRecord
+        The step's fields (displacements, ξ, p, stress, contact status) and its report.
+    """
     grid, prob, ln = disc.grid, disc.problem, disc.line
     nf = disc.n_free
     d = disc.full_displacement(X[:nf])
@@ -161,7 +243,16 @@ def fast_path_applies(problem: Problem) -> bool:
 
 
 def uses_fast_path(disc: Discretization) -> bool:
-    """:func:`fast_path_applies` to the problem of ``disc``."""
+    """:func:`fast_path_applies` to the problem of ``disc``.
+
+    Parameters
+    ----------
+    disc : Discretization
+
+    Returns
+    -------
+    bool
+    """
     return fast_path_applies(disc.problem)
 
 
@@ -173,7 +264,13 @@ GIB = 2.0**30
 
 def available_memory() -> float:
     """Memory this process may still allocate (bytes): MemAvailable of /proc/meminfo,
-    else the free physical pages; inf where neither is known."""
+    else the free physical pages; inf where neither is known.
+
+    Returns
+    -------
+    float
+        Bytes available, or ``inf`` when neither source can be read.
+    """
     try:
         with open("/proc/meminfo", encoding="ascii") as f:
             for line in f:
@@ -193,7 +290,21 @@ def memory_estimate(problem: Problem) -> tuple[str, float, float]:
     The fast path holds FAST_PATH_COPIES dense (2 nx)² matrices; the sparse LU of a
     strip ny+1 nodes high fills about a band of 2(ny+2) DOFs on each side of the
     diagonal (value and index, 16 bytes per entry, ×2 for the Newton matrix's copy).
-    Both add the history kept in memory (a few (nx+1)(ny+1) fields per step)."""
+    Both add the history kept in memory (a few (nx+1)(ny+1) fields per step).
+
+    Parameters
+    ----------
+    problem : Problem
+
+    Returns
+    -------
+    path : str
+        ``"fast"`` where :func:`fast_path_applies`, else ``"sparse"``.
+    need : float
+        Estimated bytes of that path.
+    sparse : float
+        Estimated bytes of the sparse path (equal to ``need`` when path is ``"sparse"``).
+    """
     nx, ny = problem.mesh.nx, problem.mesh.ny
     dofs = 2 if problem.model.kind == "plane-strain" else 1
     n_eq = dofs * (nx + 1) * (ny + 1) + (nx + 1)
@@ -206,7 +317,23 @@ def memory_estimate(problem: Problem) -> tuple[str, float, float]:
 
 def check_memory(problem: Problem) -> None:
     """Refuse, before allocating anything large, a run whose solver path needs more
-    memory than this machine has available (ConfigError naming ``mesh.nx``)."""
+    memory than this machine has available (ConfigError naming ``mesh.nx``).
+
+    Parameters
+    ----------
+    problem : Problem
+
+    Returns
+    -------
+    None
+        On return the estimate of :func:`memory_estimate` fits :func:`available_memory`.
+
+    Raises
+    ------
+    ConfigError
+        When it does not fit; for the fast path the message also says what the sparse LU
+        (``solver.linear = "plain"``) would need.
+    """
     path, need, sparse = memory_estimate(problem)
     have = available_memory()
     if need <= have:
@@ -260,7 +387,31 @@ def make_step_solver(disc: Discretization, shared=None):
 def run(problem: Problem, on_step: Callable[[StepRecord], None] | None = None,
         start: tuple[int, np.ndarray] | None = None,
         discretization: Discretization | None = None) -> Result:
-    """Solve the whole quasistatic history.  See :func:`barcontact.solve`."""
+    """Solve the whole quasistatic history.  See :func:`barcontact.solve`.
+
+    Parameters
+    ----------
+    problem : Problem
+    on_step : callable, optional
+        Called with each converged step's :class:`StepRecord`, in order.
+    start : (int, ndarray), optional
+        Resume after step n from its Newton vector X (:func:`state_from_result`); the run
+        continues with step n + 1.
+    discretization : Discretization, optional
+        A discretization of ``problem`` to reuse; built by default.
+
+    Returns
+    -------
+    Result
+        The converged steps, with ``solve_time_s`` (s) and ``final_state`` (the last
+        converged X).  When a step fails even after bisection, the run stops there and
+        the Result records the failure (``Result.fail``); it does not raise.
+
+    Raises
+    ------
+    ConfigError
+        When the run would need more memory than is available (:func:`check_memory`).
+    """
     t0 = _time.perf_counter()
     disc = discretization or Discretization(problem)
     grid = disc.grid
@@ -374,6 +525,31 @@ def state_from_result(disc: Discretization, u: np.ndarray, w: np.ndarray,
     ``run(problem, start=(n, state_from_result(...)))`` continues from the same state
     (``barcontact run --resume``), and the continued steps are bit-identical to an
     uninterrupted run as long as no step solver keeps state from one step to the next.
+
+    Parameters
+    ----------
+    disc : Discretization
+    u : ndarray, shape (ny+1, nx+1)
+        Horizontal displacements (m).
+    w : ndarray, shape (nx+1,)
+        Vertical displacement of the bar (m); ignored when ``v`` is given.
+    traction : ndarray, shape (nx+1,)
+        Tangential traction ξ at the bottom nodes (N/m² or N/m).
+    v : ndarray, optional
+        Vertical displacements of every node (m), plane strain.
+    pressure : ndarray, shape (nx+1,), optional
+        Contact pressure (N/m² or N/m); required for the Signorini law, whose state
+        holds the multipliers.
+
+    Returns
+    -------
+    ndarray, shape (disc.state_size,)
+        The Newton vector X.
+
+    Raises
+    ------
+    ValueError
+        When the displacements do not match the grid's number of DOFs.
     """
     grid = disc.grid
     vertical = w if v is None else np.asarray(v, dtype=float).ravel()  # v: plane strain
