@@ -15,7 +15,19 @@ from .problem import Problem
 
 def step_history(result) -> dict[str, np.ndarray]:
     """The columns of :data:`HISTORY_COLUMNS` for ``result`` (a Result); see
-    ``Result.history`` for their meaning and units."""
+    ``Result.history`` for their meaning and units.
+
+    Parameters
+    ----------
+    result : Result
+        A solved, resumed or read-back Result.
+
+    Returns
+    -------
+    dict of str to ndarray
+        Column name -> 1D array of length ``len(result.steps)``, in the order of
+        :data:`HISTORY_COLUMNS`; every column empty when no step is stored.
+    """
     n = len(result.steps)
     t = np.asarray(result.times, dtype=float)
     out = {"step": np.asarray(result.steps, dtype=np.int64), "t": t}

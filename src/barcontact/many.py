@@ -17,13 +17,31 @@ def solve_many(problem: Problem, overrides: Iterable[Mapping[str, object]],
     Cholesky factor (the Newton matrix of every step that starts with all nodes
     separated).  Only the Newton iterations themselves are paid per run.
 
-    overrides: dicts of dotted keys, as for :meth:`Problem.with_values`, e.g.
-    ``[{"contact.stiffness": 1e3, "friction.coefficient": 0.2}, ...]``; an empty dict
-    solves ``problem`` itself.  Each Result equals ``barcontact.solve`` of the
-    overridden problem; its ``solve_time_s`` counts that run only (the shared set-up is
-    counted in the first run that needs it).
-    on_result: optional callable receiving (index, Result) as soon as each run is solved,
-    so that a caller can keep its output if a later run is interrupted.
+    Parameters
+    ----------
+    problem : Problem
+        The base problem.
+    overrides : iterable of mapping
+        Dicts of dotted keys, as for :meth:`Problem.with_values`, e.g.
+        ``[{"contact.stiffness": 1e3, "friction.coefficient": 0.2}, ...]``; an empty dict
+        solves ``problem`` itself.
+    on_result : callable, optional
+        Receives (index, Result) as soon as each run is solved, so that a caller can keep
+        its output if a later run is interrupted.
+
+    Returns
+    -------
+    list of Result
+        One per override, in order.  Each Result equals ``barcontact.solve`` of the
+        overridden problem; its ``solve_time_s`` counts that run only (the shared set-up
+        is counted in the first run that needs it).  A run that fails to converge is a
+        Result with ``converged`` False; any exception of a solve propagates.
+
+    Raises
+    ------
+    ConfigError
+        When an override names an unknown key or gives an invalid value
+        (:meth:`Problem.with_values`).
 
     >>> import barcontact as bc
     >>> p = bc.Problem(mesh=bc.MeshSize(16, 2))

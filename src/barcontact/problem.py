@@ -72,23 +72,47 @@ class Material:
 
     @property
     def lame_lambda(self) -> float:
-        """λ = Eν/((1+ν)(1−2ν)) (N/m²)."""
+        """λ = Eν/((1+ν)(1−2ν)) (N/m²).
+
+        Returns
+        -------
+        float
+            The first Lamé parameter (N/m²).
+        """
         e, nu = self.young, self.poisson
         return e * nu / ((1.0 + nu) * (1.0 - 2.0 * nu))
 
     @property
     def lame_delta(self) -> float:
-        """δ, the shear modulus E/(2(1+ν)) (N/m²); the paper calls it δ."""
+        """δ, the shear modulus E/(2(1+ν)) (N/m²); the paper calls it δ.
+
+        Returns
+        -------
+        float
+            The shear modulus (N/m²).
+        """
         return self.young / (2.0 * (1.0 + self.poisson))
 
     @property
     def E1(self) -> float:
-        """E1 = λ + 2δ (N/m²), the stiffness of ε_xx (paper's matrix **E**)."""
+        """E1 = λ + 2δ (N/m²), the stiffness of ε_xx (paper's matrix **E**).
+
+        Returns
+        -------
+        float
+            E1 (N/m²).
+        """
         return self.lame_lambda + 2.0 * self.lame_delta
 
     @property
     def E6(self) -> float:
-        """E6 = δ (N/m²), the shear stiffness of 2ε_xy."""
+        """E6 = δ (N/m²), the shear stiffness of 2ε_xy.
+
+        Returns
+        -------
+        float
+            E6 (N/m²).
+        """
         return self.lame_delta
 
 
@@ -152,7 +176,23 @@ class Load:
 
     def factor(self, t: np.ndarray | float, final_time: float, history=None) -> np.ndarray:
         """The load factor (dimensionless) at time(s) t (s) of ``history`` (default:
-        ``self.history``)."""
+        ``self.history``).
+
+        Parameters
+        ----------
+        t : float or ndarray
+            Time(s) (s).
+        final_time : float
+            The final time T (s); the ``"ramp"`` factor is t/T.
+        history : str or sequence of (float, float), optional
+            ``"ramp"``, ``"constant"`` or (t (s), factor) pairs, interpolated piecewise
+            linearly and held constant outside them; default ``self.history``.
+
+        Returns
+        -------
+        ndarray
+            The factor at each t, of the shape of ``t`` (a 0-d array for a scalar t).
+        """
         t = np.asarray(t, dtype=float)
         history = self.history if history is None else history
         if history == "ramp":
@@ -227,7 +267,13 @@ class TimeGrid:
 
     @property
     def times(self) -> np.ndarray:
-        """t_1 .. t_N (s)."""
+        """t_1 .. t_N (s).
+
+        Returns
+        -------
+        ndarray, shape (steps,)
+            t_n = n T / N for n = 1..N (s); t_0 = 0 is not included.
+        """
         return self.final * np.arange(1, self.steps + 1) / self.steps
 
 
@@ -288,6 +334,12 @@ class Supports:
         The bar's energy ∫ E1 u_x² + E6 (u_y + w_x)² vanishes exactly for u = c − θy,
         w = d + θx: a clamped end fixes all three, a simple end fixes w at one point,
         which kills the rotation only together with w fixed at the other end.
+
+        Returns
+        -------
+        tuple of str
+            One description per free mode (the horizontal translation, the vertical
+            translation, the rotation); empty when either end is clamped.
         """
         ends = (self.left, self.right)
         if "clamped" in ends:
@@ -336,11 +388,34 @@ class Problem:
         schema.check_supports(self.supports)
 
     def replace(self, **sections) -> Problem:
-        """A copy with whole sections replaced, e.g. ``p.replace(contact=Contact(1e3))``."""
+        """A copy with whole sections replaced, e.g. ``p.replace(contact=Contact(1e3))``.
+
+        Parameters
+        ----------
+        **sections
+            Section name (a field of Problem) → its new section object.
+
+        Returns
+        -------
+        Problem
+            The copy, checked like any new Problem.
+
+        Raises
+        ------
+        TypeError
+            When a name is not a field of Problem.
+        ConfigError
+            When a section is not of its class or the new problem fails a cross-section check.
+        """
         return dataclasses.replace(self, **sections)
 
     def diff(self, other: Problem) -> dict:
         """The fields in which ``other`` differs from this problem.
+
+        Parameters
+        ----------
+        other : Problem
+            The problem to compare with.
 
         Returns
         -------
