@@ -63,14 +63,40 @@ class Field:
 
 def shorten(text: str, limit: int = 40) -> str:
     """text cut to its first ``limit`` characters and "…", so that a 10,000-character key
-    or file name cannot flood the one-line error message."""
+    or file name cannot flood the one-line error message.
+
+    Parameters
+    ----------
+    text : str
+        Any text (converted with ``str``).
+    limit : int, optional
+        Characters kept; default 40.
+
+    Returns
+    -------
+    str
+        ``text`` itself when it has at most ``limit`` characters, else its first
+        ``limit`` characters followed by "…".
+    """
     text = str(text)
     return text if len(text) <= limit else text[:limit] + "…"
 
 
 def shorten_path(path: str | Path, limit: int = 100) -> str:
     """A path for an error message: whole up to ``limit`` characters, else its first and
-    last 40 (the file name is at the end)."""
+    last 40 (the file name is at the end).
+
+    Parameters
+    ----------
+    path : str or Path
+    limit : int, optional
+        Longest path shown whole; default 100.
+
+    Returns
+    -------
+    str
+        The path, or its first 40 and last 40 characters joined by "…".
+    """
     text = str(path)
     return text if len(text) <= limit else text[:40] + "…" + text[-40:]
 
@@ -328,7 +354,28 @@ TABLE_ORDER = "x strictly increasing except for steps (at most two equal x in a 
 def check_table(key: str, xs, length: float | None = None) -> None:
     """Raise ConfigError, naming ``key``, unless the obstacle table abscissae ``xs`` (m)
     are non-decreasing with at most two equal values in a row (a step) and, when
-    ``length`` (m) is given, cover [0, length]."""
+    ``length`` (m) is given, cover [0, length].
+
+    Parameters
+    ----------
+    key : str
+        The key named in the message, e.g. ``"obstacle.x"``.
+    xs : sequence of float
+        The abscissae (m).
+    length : float, optional
+        The bar length L (m) the table must cover; not checked when None.
+
+    Returns
+    -------
+    None
+        On return ``xs`` satisfies the order (and the coverage when ``length`` is given).
+
+    Raises
+    ------
+    ConfigError
+        When x decreases, when more than two equal x follow each other, or when the
+        table does not cover [0, length].
+    """
     x = np.asarray(xs, dtype=float)
     d = np.diff(x)
     flat = d == 0
@@ -378,7 +425,22 @@ def _name(key) -> str:
 
 def check_supports(supports) -> None:
     """Refuse end supports that leave a rigid-body mode (K singular): ConfigError naming
-    the free modes."""
+    the free modes.
+
+    Parameters
+    ----------
+    supports : Supports
+
+    Returns
+    -------
+    None
+        On return ``supports.rigid_modes()`` is empty.
+
+    Raises
+    ------
+    ConfigError
+        When the supports leave a rigid-body mode free (neither end clamped).
+    """
     modes = supports.rigid_modes()
     if modes:
         raise ConfigError(f'supports: left = "{supports.left}", right = "{supports.right}" '
@@ -434,6 +496,13 @@ def unknown_section(name: str, shown: str | None = None) -> ConfigError:
 def unknown_key(sec: str, key: str) -> ConfigError:
     """The error for a key that section ``sec`` does not have, with the nearest key.
 
+    Parameters
+    ----------
+    sec : str
+        The section, a key of :data:`SCHEMA`.
+    key : str
+        The key as given.
+
     Returns
     -------
     ConfigError
@@ -444,12 +513,30 @@ def unknown_key(sec: str, key: str) -> ConfigError:
 
 
 def obstacle_keys(kind: str) -> set[str]:
-    """The obstacle keys that ``kind`` uses, ``kind`` itself included."""
+    """The obstacle keys that ``kind`` uses, ``kind`` itself included.
+
+    Parameters
+    ----------
+    kind : str
+        An obstacle kind, a key of :data:`OBSTACLE_KEYS`.
+
+    Returns
+    -------
+    set of str
+        ``"kind"`` and the keys of that kind.
+    """
     return {"kind", *OBSTACLE_KEYS[kind]}
 
 
 def unused_by_kind(kind: str, key: str) -> ConfigError:
     """The error for an obstacle key that ``kind`` does not use, naming the kind that does.
+
+    Parameters
+    ----------
+    kind : str
+        The obstacle kind given.
+    key : str
+        The obstacle key that kind does not use.
 
     Returns
     -------
@@ -468,6 +555,10 @@ def missing(sec: str, key: str, kind: str, given) -> ConfigError:
 
     Parameters
     ----------
+    sec, key : str
+        The section and the missing key.
+    kind : str
+        The kind that requires it.
     given : iterable of str
         The keys of the section that were given (one may be the misspelt ``key``).
 
@@ -482,14 +573,46 @@ def missing(sec: str, key: str, kind: str, given) -> ConfigError:
 
 
 def check_mesh_cells(nx: int, ny: int) -> None:
-    """Refuse a mesh of more than ``MAX_CELLS`` cells (ConfigError naming ``mesh``)."""
+    """Refuse a mesh of more than ``MAX_CELLS`` cells (ConfigError naming ``mesh``).
+
+    Parameters
+    ----------
+    nx, ny : int
+        Elements along and across the bar.
+
+    Returns
+    -------
+    None
+        On return nx * ny <= ``MAX_CELLS``.
+
+    Raises
+    ------
+    ConfigError
+        When nx * ny > ``MAX_CELLS``.
+    """
     if nx * ny > MAX_CELLS:
         raise ConfigError(f"mesh: expected nx * ny <= {MAX_CELLS} cells, got "
                           f"{nx} * {ny} = {nx * ny}")
 
 
 def check_table_sizes(xs, ys) -> None:
-    """Refuse an obstacle table whose ``y`` has not one value per ``x`` (ConfigError)."""
+    """Refuse an obstacle table whose ``y`` has not one value per ``x`` (ConfigError).
+
+    Parameters
+    ----------
+    xs, ys : sequence of float
+        The abscissae and ordinates of the table (m).
+
+    Returns
+    -------
+    None
+        On return ``len(xs) == len(ys)``.
+
+    Raises
+    ------
+    ConfigError
+        When the lengths differ (naming ``obstacle.y``).
+    """
     if len(xs) != len(ys):
         raise ConfigError(f"obstacle.y: expected as many values as obstacle.x ({len(xs)}), "
                           f"got {len(ys)}")
