@@ -21,14 +21,27 @@ def _controller() -> ThreadpoolController:
 
 
 def single_blas_thread():
-    """A context manager running its block with one BLAS thread."""
+    """A context manager running its block with one BLAS thread.
+
+    Returns
+    -------
+    context manager
+        threadpoolctl's limiter; the previous thread counts are restored on exit.
+    """
     return _controller().limit(limits=1, user_api="blas")
 
 
 def blas_configuration() -> list[dict]:
     """The BLAS libraries loaded in this process: internal_api (openblas, mkl, ...),
     version and num_threads each.  Dense factorisations are bit-identical only for the
-    same configuration (at nx = 1536, one and two threads differ at 1e-14)."""
+    same configuration (at nx = 1536, one and two threads differ at 1e-14).
+
+    Returns
+    -------
+    list of dict
+        One dict per BLAS library with the keys ``internal_api``, ``version`` and
+        ``num_threads``, sorted by (internal_api, version).
+    """
     libs = [{k: lib.get(k) for k in ("internal_api", "version", "num_threads")}
             for lib in _controller().info() if lib.get("user_api") == "blas"]
     # Sorted: the load order of numpy's and scipy's copies differs between processes.

@@ -263,7 +263,25 @@ class StepSolver:
 
     def bounded(self, magnitude, pen, stiffness, gfin):
         """The iterate's rounding magnitudes (N per depth) capped by the step's reference
-        ones (``set_reference``), so that a wrong, huge iterate cannot raise the floor."""
+        ones (``set_reference``), so that a wrong, huge iterate cannot raise the floor.
+
+        Parameters
+        ----------
+        magnitude : float
+            ‖|K||d|‖ at the iterate (N per unit depth).
+        pen : float
+            The penalty's rounding magnitude at the iterate (N per unit depth).
+        stiffness : float
+            λ_nc of the stage.
+        gfin : ndarray, shape (n_c,)
+            |g| at the contact nodes, 0 where g is infinite (m).
+
+        Returns
+        -------
+        magnitude, pen : float
+            The two magnitudes, each at most its reference value (N per unit depth);
+            unchanged before :meth:`set_reference` is called.
+        """
         if self._ref is None:
             return magnitude, pen
         ref_K, ref_w = self._ref
@@ -274,7 +292,22 @@ class StepSolver:
         """Fix the step's reference displacement scale: the larger of the start state and
         the linear elastic solution K⁻¹F (no contact), entrywise (m).  The solution of the
         contact problem is bounded by neither exactly, but its rounding magnitude |K||d|
-        is of their order; an iterate far beyond them is wrong, not precise."""
+        is of their order; an iterate far beyond them is wrong, not precise.
+
+        Parameters
+        ----------
+        d_start : ndarray, shape (n_f,)
+            The free displacements at the start of the step (m).
+        F : ndarray, shape (n_f,)
+            The step's load on the free DOFs (N per unit depth).
+
+        Returns
+        -------
+        None
+            On return the reference (‖|K| ref‖, ref at the w DOFs of the contact line) is set
+            for :meth:`bounded`; ref is |d_start| alone where K cannot be factorised or F
+            is zero or not finite.
+        """
         ref = np.abs(d_start)
         lin = self._linear_solution(F)
         if lin is not None:

@@ -33,7 +33,18 @@ class FastShared:
     _chol: np.ndarray | None = None
 
     def cholesky(self) -> np.ndarray:
-        """The upper Cholesky factor of S (LAPACK layout), computed on first use."""
+        """The upper Cholesky factor of S (LAPACK layout), computed on first use.
+
+        Returns
+        -------
+        ndarray, shape (2 nx, 2 nx)
+            ``dpotrf``'s upper factor (the lower triangle is not cleaned), cached.
+
+        Raises
+        ------
+        LinearSolverError
+            When S is not positive definite.
+        """
         if self._chol is None:
             ch, info = sla.lapack.dpotrf(self.S, lower=0, overwrite_a=0, clean=0)
             if info != 0:
@@ -43,10 +54,36 @@ class FastShared:
 
     @staticmethod
     def key_of(problem) -> tuple:
+        """The key under which runs share one FastShared (``solve_many``).
+
+        Parameters
+        ----------
+        problem : Problem
+
+        Returns
+        -------
+        tuple
+            (geometry, material, mesh, supports) of ``problem``.
+        """
         return (problem.geometry, problem.material, problem.mesh, problem.supports)
 
     @classmethod
     def build(cls, disc) -> FastShared:
+        """Build the strip operator and the dense Schur complement S for ``disc``.
+
+        Small systems (2 nx ≤ ``SMALL_DENSE``) are built with one BLAS thread.
+
+        Parameters
+        ----------
+        disc : Discretization
+            The discretization of a problem on the fast path.
+
+        Returns
+        -------
+        FastShared
+            With ``schur_time_s`` the build time (s) and ``key`` its :meth:`key_of`; the
+            Cholesky factor is computed later, on first use.
+        """
         t0 = time.perf_counter()
         grid, mat = disc.grid, disc.problem.material
         small = 2 * disc.grid.nx <= SMALL_DENSE

@@ -39,7 +39,12 @@ class SignoriniStepSolver(StepSolver):
 
     @property
     def state_size(self) -> int:
-        """Length of X = (d, ξ, p): n_f + 2 n_c."""
+        """Length of X = (d, ξ, p): n_f + 2 n_c.
+
+        Returns
+        -------
+        int
+        """
         return self.nf + 2 * self.nc
 
     def _parts(self, X):
@@ -62,6 +67,27 @@ class SignoriniStepSolver(StepSolver):
 
         ``Evaluation.pressure`` is the projected multiplier P_i = max(0, p_i + ρ_i pen_i)
         (N/m²), and ``jacobian`` is the sparse contact part C over the ξ and p rows.
+
+        Parameters
+        ----------
+        X : ndarray, shape (n_f + 2 n_c,)
+            The iterate [d (m), ξ (N/m²), p (N/m²)].
+        F : ndarray, shape (n_f,)
+            The load on the free DOFs at the end of the step (N per unit depth).
+        u_prev : ndarray, shape (n_c,)
+            Bottom u at the start of the step (m).
+        stiffness : float
+            λ_nc of the stage; not used by the rigid law (the line's stiffness is 0).
+        r : ndarray, shape (n_c,)
+            The friction augmentation of this stage; ρ is damped by the same factor.
+        want_jacobian : bool
+            Also build ``Evaluation.jacobian``.
+
+        Returns
+        -------
+        Evaluation
+            G of length n_f + 2 n_c, the status, P, and (on request) C, shape
+            (n_f + 2 n_c)².
         """
         ln = self.line
         d, xi, p = self._parts(X)
@@ -100,6 +126,26 @@ class SignoriniStepSolver(StepSolver):
         return sp.coo_matrix((vals, (rows, cols)), shape=(n, n))
 
     def scales(self, X, F, stiffness):
+        """The force scale of the residual and its rounding floor at X (``StepSolver.scales``
+        with ρ in place of λ_nc).
+
+        Parameters
+        ----------
+        X : ndarray, shape (n_f + 2 n_c,)
+            The iterate.
+        F : ndarray, shape (n_f,)
+            The step's load on the free DOFs (N per unit depth).
+        stiffness : float
+            λ_nc of the stage; not used here.
+
+        Returns
+        -------
+        scale : float
+            max(‖F‖, ‖(c p, c ξ)‖) (N per unit depth).
+        floor : float
+            The rounding-error level of ‖G‖ (N per unit depth), capped by the step's
+            reference as in ``StepSolver.bounded``.
+        """
         ln = self.line
         d, xi, p = self._parts(X)
         contact = np.concatenate([ln.c * p, ln.c * xi])
@@ -113,6 +159,25 @@ class SignoriniStepSolver(StepSolver):
         return scale, ROUNDING * EPS * (magnitude + pen + np.linalg.norm(F))
 
     def converged(self, theta, scale, floor, report, X=None) -> bool:
+        """``StepSolver.converged``, and besides the largest penetration within the bound.
+
+        Parameters
+        ----------
+        theta : float
+            ½‖G‖² ((N per unit depth)²).
+        scale, floor : float
+            From :meth:`scales`.
+        report : NewtonReport
+            Gets ``rounding_limited`` / ``precision_limited`` and ``floor`` set.
+        X : ndarray, shape (n_f + 2 n_c,)
+            The iterate, whose penetration is tested (required here).
+
+        Returns
+        -------
+        bool
+            True when the residual test of ``StepSolver.converged`` passes and
+            max_i (−w_i − g_i) ≤ ``line.penetration_tolerance`` (m).
+        """
         if not super().converged(theta, scale, floor, report, X):
             return False
         d, _, _ = self._parts(X)
@@ -120,6 +185,23 @@ class SignoriniStepSolver(StepSolver):
         return float(np.max(pen, initial=-np.inf)) <= self.line.penetration_tolerance
 
     def branch(self, X, status, u_prev, r) -> bytes:
+        """The affine piece of G that X lies on: the friction branch and the normal active set.
+
+        Parameters
+        ----------
+        X : ndarray, shape (n_f + 2 n_c,)
+            The iterate.
+        status : ndarray
+            ``Evaluation.status`` at X.
+        u_prev, r
+            As for :meth:`evaluate`.
+
+        Returns
+        -------
+        bytes
+            A key of the status and slip direction of every node followed by the active
+            set of the normal projection (equal keys: the same branch).
+        """
         d, xi, p = self._parts(X)
         z = xi - r * (d[self.line.uf] - u_prev)
         _, (_, active, _, _) = self._normal(d, p, self._rho(r))
