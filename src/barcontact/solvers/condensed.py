@@ -146,13 +146,47 @@ class CondensedNewtonMatrix:
         self._abuf: np.ndarray | None = None
 
     def set_interior(self, rho: np.ndarray, eta: float):
-        """The interior-residual column ρ = K_ci e and row η of the current step."""
+        """The interior-residual column ρ = K_ci e and row η of the current step.
+
+        Parameters
+        ----------
+        rho : ndarray, shape (nd,)
+            The β column on the [u, w] rows (N/m per unit depth).
+        eta : float
+            The β row; a non-positive η is taken as 1.
+
+        Returns
+        -------
+        None
+            On return ``rho`` and ``eta`` hold the step's values; the base factorisation is
+            unchanged (ρ and η enter only the β elimination).
+        """
         self.rho = rho
         self.eta = eta if eta > 0.0 else 1.0
 
     # ----------------------------------------------------------- base branch
     def factor(self, jac: NodeJacobian):
-        """Make σ (given by its node rows ``jac``) the base branch and factorise it."""
+        """Make σ (given by its node rows ``jac``) the base branch and factorise it.
+
+        Parameters
+        ----------
+        jac : NodeJacobian
+            The node rows of σ: w_w (h), xi_u (a), xi_w (bb), xi_xi (g).
+
+        Returns
+        -------
+        None
+            On return σ is the base branch σ0 (``base``), its reduced matrix is factorised
+            (Cholesky where symmetric and definite, else LU; the shared Cholesky of S when
+            every node is separated), the cached Woodbury columns are dropped and
+            ``stats.factorizations`` is counted.
+
+        Raises
+        ------
+        LinearSolverError
+            When a stick row (dP/dξ = 1) has no Δu term or a Δw term, or when the reduced
+            matrix is singular.
+        """
         t0 = time.perf_counter()
         n, S, c = self.n, self.S, self.c
         xx0, a0, bb0 = jac.xi_xi, jac.xi_u, jac.xi_w
@@ -231,7 +265,23 @@ class CondensedNewtonMatrix:
         return x
 
     def base_solve(self, B):
-        """J(σ0)⁻¹ B for B of shape (size,) or (size, m)."""
+        """J(σ0)⁻¹ B for B of shape (size,) or (size, m).
+
+        Parameters
+        ----------
+        B : ndarray, shape (size,) or (size, m)
+            Right-hand side(s), ordered [u (nu), w (n), β, ξ (n)].
+
+        Returns
+        -------
+        ndarray
+            The solution(s), of the shape of ``B``.
+
+        Raises
+        ------
+        LinearSolverError
+            When the triangular solve fails.
+        """
         if B.ndim == 1:
             return self._base_solve_vec(B)
         nu, nd, pre = self.nu, self.nd, self._pre
@@ -280,7 +330,20 @@ class CondensedNewtonMatrix:
 
     # ---------------------------------------------------------------- apply J
     def apply(self, jac: NodeJacobian, x):
-        """J(σ) x for the branch given by its node rows ``jac``; x of shape (size,)."""
+        """J(σ) x for the branch given by its node rows ``jac``; x of shape (size,).
+
+        Parameters
+        ----------
+        jac : NodeJacobian
+            The node rows of σ.
+        x : ndarray, shape (size,)
+            Ordered [u (nu), w (n), β, ξ (n)].
+
+        Returns
+        -------
+        ndarray, shape (size,)
+            The product J(σ) x.
+        """
         nu, nd, c, cu = self.nu, self.nd, self.c, self.cu
         d, xb, xi = x[:nd], x[nd], x[nd + 1:]
         y = np.empty_like(x)
@@ -328,6 +391,30 @@ class CondensedNewtonMatrix:
         return np.fromiter((slot[k] for k in want), dtype=np.intp, count=len(want))
 
     def solve(self, jac: NodeJacobian, b):
+        """J(σ) x = b for the branch σ given by its node rows ``jac``.
+
+        The base branch is factorised on first use, and again when σ differs from it in more
+        than ``max_rank`` rows; otherwise the Woodbury identity on the differing rows, with
+        one step of iterative refinement, and a fresh factorisation where the refined residual
+        still exceeds 1e-8 ‖b‖.
+
+        Parameters
+        ----------
+        jac : NodeJacobian
+            The node rows of σ.
+        b : ndarray, shape (size,)
+            The right-hand side.
+
+        Returns
+        -------
+        ndarray, shape (size,)
+            The solution x.
+
+        Raises
+        ------
+        LinearSolverError
+            When a factorisation, a triangular solve or the capacitance matrix is singular.
+        """
         if self.base is None:
             self.factor(jac)
         qw, qx, dh, da, dbb, dg = self._changes(jac)
@@ -406,6 +493,20 @@ class CondensedStepSolver(StepSolver):
 
     def set_reference(self, d_start, F):
         # The full displacements live in FastPath, which fixed the reference already.
+        """Take the step's reference magnitudes from the FastPath (``StepSolver.set_reference``).
+
+        Parameters
+        ----------
+        d_start, F
+            Unused: the full displacements live in FastPath, which fixed the reference
+            already.
+
+        Returns
+        -------
+        None
+            On return the reference is ``fast.reference`` and the cached evaluation is
+            dropped (a new step has a new ρ and η).
+        """
         self._ref = self.fast.reference
         # A new step has a new ρ and η, which the cached evaluation does not key on.
         self._last = None
@@ -416,6 +517,33 @@ class CondensedStepSolver(StepSolver):
     def evaluate(self, X, F, u_prev, stiffness, r, want_jacobian=False):
         # Newton evaluates each accepted iterate twice, for the step test and then with
         # the Jacobian: the second call reuses the first one's arrays (same numbers).
+        """The step residual on the condensed unknowns; see ``StepSolver.evaluate``.
+
+        Newton evaluates each accepted iterate twice, for the step test and then with the
+        Jacobian: the second call reuses the first one's arrays (same numbers).
+
+        Parameters
+        ----------
+        X : ndarray, shape (size,)
+            The condensed iterate [u (nu), w (n), β, ξ (n)] (m, β dimensionless, ξ N/m² or
+            N/m).
+        F : ndarray, shape (nd + 1,)
+            The condensed load (N per unit depth), 0 on the β row.
+        u_prev : ndarray, shape (n,)
+            Bottom u of the contact nodes at the start of the step (m).
+        stiffness : float
+            λ_nc of the stage.
+        r : ndarray, shape (n,)
+            The augmentation of the stage.
+        want_jacobian : bool
+            Also build ``Evaluation.jacobian``.
+
+        Returns
+        -------
+        Evaluation
+            G, the status, p, and on request the ``NodeJacobian`` of the branch (what
+            :class:`CondensedNewtonMatrix` solves with).
+        """
         last = self._last
         if last is None or not last.same_call(X, F, u_prev, stiffness, r):
             last = self._last = self._evaluate(X, F, u_prev, stiffness, r)
@@ -444,6 +572,28 @@ class CondensedStepSolver(StepSolver):
                           (F, u_prev, r), G, status, (dp, dP_dxi, dP_du, dP_dw))
 
     def scales(self, X, F, stiffness):
+        """The force scale of the residual and its rounding floor; see ``StepSolver.scales``.
+
+        The floor uses an O(nx log nx) upper bound of ‖|K||d|‖ when the cached residual is
+        well above it, else ‖|K||d|‖ of the prolonged displacement (capped by
+        ``bounded``).
+
+        Parameters
+        ----------
+        X : ndarray, shape (size,)
+            The condensed iterate.
+        F : ndarray
+            Unused: the norm of the full load is ``fast.F_norm``.
+        stiffness : float
+            λ_nc of the stage.
+
+        Returns
+        -------
+        scale : float
+            max(‖F‖, ‖contact forces‖) (N per unit depth).
+        floor : float
+            The rounding-error level of ‖G‖ (N per unit depth).
+        """
         ln = self.line
         w, xi = X[self.nu:self.nd], X[self.nd + 1:]
         last = self._last
@@ -501,11 +651,35 @@ class FastPath:
         self._E = None
 
     def S_matvec(self, d_c):
+        """S d_c, by the fast operator for n > 256, else by the dense S.
+
+        Parameters
+        ----------
+        d_c : ndarray, shape (nd,)
+            Condensed displacements [u_bottom, w] (m).
+
+        Returns
+        -------
+        ndarray, shape (nd,)
+            S d_c (N per unit depth).
+        """
         if self.n > 256:
             return self.op.S_matvec(d_c)
         return self.shared.S @ d_c
 
     def absK_apply(self, d):
+        """|K| |d| over the free DOFs (the rounding magnitude of K d).
+
+        Parameters
+        ----------
+        d : ndarray, shape (n_f,)
+            Free displacements (m).
+
+        Returns
+        -------
+        ndarray, shape (n_f,)
+            |K| |d| (N per unit depth).
+        """
         return self._absK(np.abs(d))
 
     # ------------------------------------------------- restriction / prolongation
@@ -517,13 +691,35 @@ class FastPath:
         return Y
 
     def prolong(self, Xc) -> np.ndarray:
-        """Full free displacement d of the condensed state Xc."""
+        """Full free displacement d of the condensed state Xc.
+
+        Parameters
+        ----------
+        Xc : ndarray
+            The condensed state [u_bottom, w, β, ...] (m, β dimensionless).
+
+        Returns
+        -------
+        ndarray, shape (n_f,)
+            d on the free DOFs (m): bottom u, the interior rows, w.
+        """
         n = self.n
         Ui = self.op.interior_from_modal(self._interior_modal(Xc))
         return np.concatenate([Xc[:n], Ui.ravel(), Xc[n:self.nd]])
 
     def norm_bound(self, Xc) -> float:
-        """An upper bound of ‖d‖ for the full displacement of Xc."""
+        """An upper bound of ‖d‖ for the full displacement of Xc.
+
+        Parameters
+        ----------
+        Xc : ndarray
+            The condensed state.
+
+        Returns
+        -------
+        float
+            The bound (m).
+        """
         d_c = Xc[:self.nd]
         b = self.op.interior_norm_bound(d_c) + self._yF_bound + abs(Xc[self.nd]) * self._e_bound
         return float(np.sqrt(d_c @ d_c + b * b))
@@ -553,6 +749,26 @@ class FastPath:
         return float(np.linalg.norm(self.absK_apply(ref))), w_ref
 
     def solve(self, X0, F, u_prev) -> tuple[np.ndarray, NewtonReport]:
+        """One step, with the signature of ``StepSolver.solve`` on the full Newton vector.
+
+        Small systems (2 n ≤ ``SMALL_DENSE``) run with one BLAS thread.
+
+        Parameters
+        ----------
+        X0 : ndarray, shape (n_f + n_c,)
+            The state [free displacements (m), ξ (N/m² or N/m)] at the start of the step.
+        F : ndarray, shape (n_f,)
+            The load on the free DOFs at the end of the step (N per unit depth).
+        u_prev : ndarray, shape (n_c,)
+            Bottom u at the start of the step (m).
+
+        Returns
+        -------
+        X : ndarray, shape (n_f + n_c,)
+            The solution when ``report.converged``, else a copy of X0.
+        report : NewtonReport
+            As for ``StepSolver.solve``.
+        """
         with single_blas_thread() if 2 * self.n <= SMALL_DENSE else contextlib.nullcontext():
             return self._solve(X0, F, u_prev)
 
