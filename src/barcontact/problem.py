@@ -191,7 +191,8 @@ class Load:
         Returns
         -------
         ndarray
-            The factor at each t, of the shape of ``t`` (a 0-d array for a scalar t).
+            The factor at each t, of the shape of ``t`` (a NumPy scalar or a 0-d array
+            for a scalar t).
         """
         t = np.asarray(t, dtype=float)
         history = self.history if history is None else history
