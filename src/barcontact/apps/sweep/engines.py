@@ -28,14 +28,41 @@ DEFAULT_CHUNK = 8
 
 def solve_each(problems: list[Problem], on_result=None) -> list:
     """:func:`barcontact.many.solve_each`, imported when first used: the command line
-    loads this module to build its parser, and the solvers take a second to import."""
+    loads this module to build its parser, and the solvers take a second to import.
+
+    Parameters
+    ----------
+    problems : list of Problem
+        Problems that share geometry, material and mesh.
+    on_result : callable, optional
+        Receives (index, Result) as soon as each problem is done; passed through.
+
+    Returns
+    -------
+    list
+        What :func:`barcontact.many.solve_each` returns (one Result per problem, in
+        order); whatever it raises propagates.
+    """
     from ...many import solve_each as solve_all
 
     return solve_all(problems, on_result=on_result)
 
 
 def solve_one(problem: Problem, on_step=None):
-    """:func:`barcontact.stepping.run` of one problem (imported when first used)."""
+    """:func:`barcontact.stepping.run` of one problem (imported when first used).
+
+    Parameters
+    ----------
+    problem : Problem
+        The run to solve.
+    on_step : callable, optional
+        Passed through to :func:`barcontact.stepping.run`.
+
+    Returns
+    -------
+    Result
+        The run's Result; whatever :func:`barcontact.stepping.run` raises propagates.
+    """
     from ...stepping import run
 
     return run(problem, on_step=on_step)
@@ -43,7 +70,21 @@ def solve_one(problem: Problem, on_step=None):
 
 def problem_diff(base: Problem, other: Problem) -> dict:
     """The dotted overrides that turn base into other: ``base.with_values(**d) ==
-    other``; kept for callers of the sweep's former helper, see :meth:`Problem.diff`."""
+    other``; kept for callers of the sweep's former helper, see :meth:`Problem.diff`.
+
+    Parameters
+    ----------
+    base : Problem
+        The reference problem.
+    other : Problem
+        The problem to reach from ``base``.
+
+    Returns
+    -------
+    dict
+        Dotted key → the value in ``other``, for every key where the two differ; empty
+        when they are equal.
+    """
     return {key: new for key, (_, new) in base.diff(other).items()}
 
 
@@ -161,7 +202,18 @@ def solve_chunk(items: list[tuple[str, Problem, str]], quiet: bool = True,
 
 
 def group_key(problem: Problem) -> tuple:
-    """What one factorisation depends on: geometry, material and mesh."""
+    """What one factorisation depends on: geometry, material and mesh.
+
+    Parameters
+    ----------
+    problem : Problem
+        A run's problem.
+
+    Returns
+    -------
+    tuple
+        (geometry, material, mesh) of ``problem``; runs with equal keys share a set-up.
+    """
     return (problem.geometry, problem.material, problem.mesh)
 
 
@@ -196,7 +248,18 @@ def make_chunks(runs: list[SweepRun], n_workers: int,
 
 
 def import_distributed():
-    """dask.distributed, or a SweepError with the install hint."""
+    """dask.distributed, or a SweepError with the install hint.
+
+    Returns
+    -------
+    module
+        The ``distributed`` module.
+
+    Raises
+    ------
+    SweepError
+        When dask.distributed is not installed (message :data:`DASK_HINT`).
+    """
     try:
         import distributed
     except ImportError:
@@ -222,7 +285,26 @@ class SerialEngine:
 
     def run(self, chunks, items, outdir, on_done) -> None:
         """Solve ``chunks``; ``items(chunk)`` gives the task's items, ``on_done(chunk,
-        outcome, error)`` receives each run as soon as it is solved."""
+        outcome, error)`` receives each run as soon as it is solved.
+
+        Parameters
+        ----------
+        chunks : list of list of SweepRun
+            The tasks (see :func:`make_chunks`), solved in order.
+        items : callable
+            ``items(chunk)`` → the chunk's (run_id, Problem, config text) tuples.
+        outdir : str or None
+            Passed to :func:`solve_chunk`: where the runs' files are written, if given.
+        on_done : callable
+            Called as ``on_done([run], [item], None)`` once per run, with the run's
+            :func:`solve_chunk` dict.
+
+        Returns
+        -------
+        None
+            Every run of every chunk has been passed to ``on_done``; a failing run does not
+            raise (it comes as an ``error`` item).
+        """
         for chunk in chunks:
             by_id = {r.run_id: r for r in chunk}
             # each run is recorded as soon as it is solved, not when its chunk is
@@ -230,7 +312,12 @@ class SerialEngine:
                         on_run=lambda item: on_done([by_id[item["run_id"]]], [item], None))
 
     def close(self) -> None:
-        """Nothing to release."""
+        """Nothing to release.
+
+        Returns
+        -------
+        None
+        """
 
 
 #: Thread-count variables that dask.distributed's nanny sets in the calling process's
@@ -241,7 +328,14 @@ THREAD_VARIABLES = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"
 @contextlib.contextmanager
 def keep_thread_environment():
     """Leave the caller's thread-count variables as they were: a sweep run from Python
-    must not make every later subprocess of the caller single-threaded."""
+    must not make every later subprocess of the caller single-threaded.
+
+    Yields
+    ------
+    None
+        On exit (also on an exception) each of :data:`THREAD_VARIABLES` is restored to
+        its value on entry, or removed if it was unset.
+    """
     saved = {k: os.environ.get(k) for k in THREAD_VARIABLES}
     try:
         yield
@@ -316,7 +410,27 @@ class DaskEngine:
     def run(self, chunks, items, outdir, on_done) -> None:
         """Submit one task per chunk and pass each finished task to ``on_done(chunk,
         outcome, error)``; a lost task (e.g. KilledWorker) comes with ``outcome`` None
-        and the error text.  Tasks not yet finished are cancelled on the way out."""
+        and the error text.  Tasks not yet finished are cancelled on the way out.
+
+        Parameters
+        ----------
+        chunks : list of list of SweepRun
+            The tasks (see :func:`make_chunks`), one :func:`solve_chunk` task each.
+        items : callable
+            ``items(chunk)`` → the chunk's (run_id, Problem, config text) tuples.
+        outdir : str or None
+            Passed to :func:`solve_chunk`: where the workers write the runs' files, if given.
+        on_done : callable
+            Called as ``on_done(chunk, outcome, error)`` in completion order: ``outcome`` the
+            task's list of dicts and ``error`` None, or ``outcome`` None and ``error`` the
+            exception text.
+
+        Returns
+        -------
+        None
+            Every task has been passed to ``on_done``, or (on an exception, e.g. Ctrl-C) the
+            unfinished ones have been cancelled.
+        """
         token = uuid.uuid4().hex[:8]
         futures = {}
         for chunk in chunks:
@@ -338,7 +452,14 @@ class DaskEngine:
                 fut.cancel()
 
     def close(self) -> None:
-        """Close the client, and the LocalCluster if this engine started one."""
+        """Close the client, and the LocalCluster if this engine started one.
+
+        Returns
+        -------
+        None
+            The client and cluster are closed and the thread-count variables restored (see
+            :func:`keep_thread_environment`), even if closing one of them raised.
+        """
         try:
             self.client.close()
         finally:

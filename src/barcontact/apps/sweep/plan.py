@@ -127,8 +127,25 @@ def expand(lists: dict[str, list], zip_: bool = False) -> list[dict]:
 
 def merged_config(base: dict, values: dict) -> dict:
     """A copy of the config dict ``base`` with the dotted ``values`` set (the sections
-    are copied, ``base`` is left alone); a section that is not a table raises
-    ConfigError."""
+    are copied, ``base`` is left alone).
+
+    Parameters
+    ----------
+    base : dict
+        The config dict without its [sweep] table.
+    values : dict
+        Dotted key (``section.name``) → value, one run's swept values.
+
+    Returns
+    -------
+    dict
+        The merged config; a missing section is created.
+
+    Raises
+    ------
+    ConfigError
+        When a section in ``base`` that a key names is not a table.
+    """
     data = {k: (dict(v) if isinstance(v, dict) else v) for k, v in base.items()}
     for key, value in values.items():
         sec, name = key.split(".", 1)
@@ -140,9 +157,25 @@ def merged_config(base: dict, values: dict) -> dict:
 
 
 def check_swept_values(lists: dict[str, list]) -> None:
-    """Each swept value checked on its own against the schema (raises ConfigError), so
-    that a bad value is found in time proportional to the lengths of the lists, not to
-    the number of combinations; the checks across keys follow run by run."""
+    """Each swept value checked on its own against the schema, so that a bad value is
+    found in time proportional to the lengths of the lists, not to the number of
+    combinations; the checks across keys follow run by run.
+
+    Parameters
+    ----------
+    lists : dict
+        Dotted key → list of values (keys already checked to exist in the schema).
+
+    Returns
+    -------
+    None
+        Every value passed its field's check.
+
+    Raises
+    ------
+    ConfigError
+        For the first value its field rejects.
+    """
     for key, values in lists.items():
         sec, name = key.split(".", 1)
         field = SCHEMA[sec][name][0]
@@ -151,7 +184,25 @@ def check_swept_values(lists: dict[str, list]) -> None:
 
 
 def check_size(lists: dict[str, list], zip_: bool) -> None:
-    """Refuse (ConfigError) a sweep of more than MAX_RUNS runs before any is built."""
+    """Refuse a sweep of more than MAX_RUNS runs before any is built.
+
+    Parameters
+    ----------
+    lists : dict
+        Dotted key → list of values.
+    zip_ : bool
+        The lists are paired (the run count is the longest list) instead of multiplied.
+
+    Returns
+    -------
+    None
+        The sweep has at most :data:`MAX_RUNS` runs.
+
+    Raises
+    ------
+    ConfigError
+        When it has more.
+    """
     lengths = [len(v) for v in lists.values()]
     n = max(lengths) if zip_ else math.prod(lengths)
     if n > MAX_RUNS:
@@ -162,9 +213,30 @@ def check_size(lists: dict[str, list], zip_: bool) -> None:
 
 def build_runs(base: dict, lists: dict[str, list], zip_: bool = False,
                base_dir: Path | None = None) -> list[SweepRun]:
-    """Expand and validate: each run's Problem through parse_config (raises ConfigError);
-    run ids are the zero-padded indices, at least three digits.  base_dir: the folder a
-    relative ``obstacle.file`` is read from (the config's)."""
+    """Expand and validate: each run's Problem through parse_config; run ids are the
+    zero-padded indices, at least three digits.
+
+    Parameters
+    ----------
+    base : dict
+        The config dict without its [sweep] table.
+    lists : dict
+        Dotted key → list of values.
+    zip_ : bool
+        Pair the lists instead of taking their product (see :func:`expand`).
+    base_dir : Path, optional
+        The folder a relative ``obstacle.file`` is read from (the config's).
+
+    Returns
+    -------
+    list of SweepRun
+        One per combination, in :func:`expand` order.
+
+    Raises
+    ------
+    ConfigError
+        When a run's config is invalid (or, with ``zip_``, the lists differ in length).
+    """
     combos = expand(lists, zip_)
     width = max(3, len(str(len(combos) - 1)))
     runs = []
@@ -224,7 +296,20 @@ def plan(config: Path, sets: list[str], zip_flag: bool) -> SweepPlan:
 
 def manifest(config: Path, sweep: SweepPlan) -> dict:
     """The content of OUTDIR/sweep.json: the config path, the base config, the swept
-    keys, zip and every run's id and values (JSON-safe; other types as str)."""
+    keys, zip and every run's id and values (JSON-safe; other types as str).
+
+    Parameters
+    ----------
+    config : Path
+        The sweep's TOML config.
+    sweep : SweepPlan
+        What :func:`plan` returned for it.
+
+    Returns
+    -------
+    dict
+        Keys ``config``, ``base``, ``keys``, ``zip`` and ``runs`` (list of {"id", "values"}).
+    """
     return {
         "config": str(config),
         "base": json.loads(json.dumps(sweep.base, default=str)),
@@ -236,5 +321,18 @@ def manifest(config: Path, sweep: SweepPlan) -> dict:
 
 
 def same_sweep(old: dict, new: dict) -> bool:
-    """True when two manifests describe the same runs (the config path may differ)."""
+    """True when two manifests describe the same runs (the config path may differ).
+
+    Parameters
+    ----------
+    old : dict
+        The manifest read from an existing sweep.json (may lack keys).
+    new : dict
+        The :func:`manifest` of the sweep about to run.
+
+    Returns
+    -------
+    bool
+        True when ``base``, ``keys``, ``zip`` and ``runs`` are all equal.
+    """
     return all(old.get(k) == new[k] for k in ("base", "keys", "zip", "runs"))

@@ -69,12 +69,24 @@ class SweepOutcome:
 
     @property
     def failed(self) -> list[str]:
-        """The ids of the runs that did not converge or raised."""
+        """The ids of the runs that did not converge or raised.
+
+        Returns
+        -------
+        list of str
+            Run ids whose sweep.csv status is not "ok", in run order; empty when none failed.
+        """
         return self.table.failed()
 
     @property
     def ok(self) -> bool:
-        """True when every run of the sweep is recorded and converged."""
+        """True when every run of the sweep is recorded and converged.
+
+        Returns
+        -------
+        bool
+            False when a run failed or is not recorded (e.g. an interrupted sweep).
+        """
         return not self.failed and len(self.table.rows) == len(self.plan.runs)
 
 

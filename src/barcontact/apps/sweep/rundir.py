@@ -46,7 +46,22 @@ def write_run_files(result, run_dir: Path, config_text: str | None = None) -> No
 
 def write_error(run_dir: Path, message: str, tb: str | None) -> None:
     """A run that raised leaves runs/<id>/error.txt (the message, then the traceback)
-    and no summary.json."""
+    and no summary.json.
+
+    Parameters
+    ----------
+    run_dir : Path
+        OUTDIR/runs/<id>; replaced if it exists.
+    message : str
+        The exception as one line (``Type: text``).
+    tb : str or None
+        The formatted traceback, if known.
+
+    Returns
+    -------
+    None
+        ``run_dir`` holds only error.txt, so the run is not complete (:func:`is_complete`).
+    """
     if run_dir.exists():
         shutil.rmtree(run_dir)
     run_dir.mkdir(parents=True)
@@ -55,7 +70,21 @@ def write_error(run_dir: Path, message: str, tb: str | None) -> None:
 
 def read_run_dir(run_dir: Path, problem: Problem) -> dict | None:
     """The sweep.csv metrics of a run from its files (summary.json, and contact.csv for
-    the contact force), or None when summary.json is missing or unreadable."""
+    the contact force), or None when summary.json is missing or unreadable.
+
+    Parameters
+    ----------
+    run_dir : Path
+        OUTDIR/runs/<id>.
+    problem : Problem
+        The run's problem (for the law weights c_i).
+
+    Returns
+    -------
+    dict or None
+        The :func:`metrics` row (``total_contact_force`` "" when contact.csv is missing
+        or unreadable); None when summary.json is missing, unreadable or not an object.
+    """
     try:
         summary = json.loads((run_dir / "summary.json").read_text())
     except (OSError, ValueError):
@@ -73,7 +102,19 @@ def read_run_dir(run_dir: Path, problem: Problem) -> dict | None:
 
 def is_complete(run_dir: Path) -> bool:
     """True when the run's summary.json exists and says converged (``--resume`` skips
-    it); a failed, unfinished or missing run is not complete."""
+    it); a failed, unfinished or missing run is not complete.
+
+    Parameters
+    ----------
+    run_dir : Path
+        OUTDIR/runs/<id>.
+
+    Returns
+    -------
+    bool
+        True only when summary.json parses and its ``converged`` is ``true``; never raises
+        for a missing or malformed file.
+    """
     try:
         return json.loads((run_dir / "summary.json").read_text()).get("converged") is True
     except (OSError, ValueError, AttributeError):

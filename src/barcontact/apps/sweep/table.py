@@ -25,6 +25,16 @@ def contact_weights(problem: Problem) -> np.ndarray:
     A resumed sweep rebuilds the rows of finished runs from their files, without a
     Result, and they must equal the rows of an uninterrupted sweep; so both take c_i
     from the Problem here rather than from ``Result.law_weights``.
+
+    Parameters
+    ----------
+    problem : Problem
+        The run's problem (geometry, mesh and contact law).
+
+    Returns
+    -------
+    ndarray
+        c_i, shape (nx + 1,): m, or 1 (dimensionless) for the nodal law.
     """
     from ...contact.laws import law_weights
     from ...fem.grid import Grid
@@ -66,14 +76,38 @@ def metrics(summary: dict, pressure: np.ndarray | None, problem: Problem) -> dic
 
 
 def metrics_from_result(result) -> dict:
-    """The :func:`metrics` of a Result."""
+    """The :func:`metrics` of a Result.
+
+    Parameters
+    ----------
+    result : Result
+        A solved run.
+
+    Returns
+    -------
+    dict
+        The sweep.csv metrics, with the pressure of the last recorded step (none when no
+        step was recorded).
+    """
     pressure = result.records["pressure"][-1] if result.steps else None
     return metrics(result.summary(), pressure, result.problem)
 
 
 def failed_metrics(message: str) -> dict:
     """The row of a run that raised instead of returning a Result: status "failed",
-    the exception as message, the numbers empty."""
+    the exception as message, the numbers empty.
+
+    Parameters
+    ----------
+    message : str
+        The exception as one line.
+
+    Returns
+    -------
+    dict
+        The :data:`METRIC_COLUMNS`, "" except ``converged`` False, ``status`` "failed"
+        and ``message``.
+    """
     row = {k: "" for k in METRIC_COLUMNS}
     row.update(newton_iterations="", converged=False, status="failed", message=message)
     return row
@@ -81,7 +115,18 @@ def failed_metrics(message: str) -> dict:
 
 def cell(v) -> str:
     """A value as written in sweep.csv: booleans lower case, floats by repr, lists as
-    JSON."""
+    JSON.
+
+    Parameters
+    ----------
+    v : object
+        A row value.
+
+    Returns
+    -------
+    str
+        "true"/"false", ``repr`` of a float, a JSON list for a tuple or list, else ``str(v)``.
+    """
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, float):
@@ -92,7 +137,20 @@ def cell(v) -> str:
 
 
 def swept_value(problem: Problem, key: str):
-    """The parsed value of a dotted key in a Problem (e.g. 1 → 1.0 for a float field)."""
+    """The parsed value of a dotted key in a Problem (e.g. 1 → 1.0 for a float field).
+
+    Parameters
+    ----------
+    problem : Problem
+        A run's problem.
+    key : str
+        A dotted config key, ``section.name``.
+
+    Returns
+    -------
+    object
+        The field's value, in the unit of the config key.
+    """
     sec, name = key.split(".", 1)
     return getattr(getattr(problem, sec), name)
 
@@ -116,23 +174,57 @@ class SweepTable:
 
     @property
     def columns(self) -> list[str]:
-        """run_id, the swept keys, then :data:`METRIC_COLUMNS`."""
+        """run_id, the swept keys, then :data:`METRIC_COLUMNS`.
+
+        Returns
+        -------
+        list of str
+            The sweep.csv header.
+        """
         return ["run_id", *self.keys, *METRIC_COLUMNS]
 
     def set(self, run: SweepRun, row: dict, write: bool = True) -> None:
         """Record ``run``'s metrics (a :func:`metrics` dict); rewrite the file if
-        ``write``."""
+        ``write``.
+
+        Parameters
+        ----------
+        run : SweepRun
+            The run the row belongs to; replaces an earlier row of the same id.
+        row : dict
+            Its metrics (:func:`metrics` or :func:`failed_metrics`).
+        write : bool
+            Rewrite sweep.csv now (see :meth:`write`).
+
+        Returns
+        -------
+        None
+            ``rows[run.run_id]`` holds run_id, the swept values and ``row``.
+        """
         self.rows[run.run_id] = {"run_id": run.run_id,
                                  **{k: swept_value(run.problem, k) for k in self.keys}, **row}
         if write:
             self.write()
 
     def failed(self) -> list[str]:
-        """The ids of the recorded runs whose status is not "ok", in run order."""
+        """The ids of the recorded runs whose status is not "ok", in run order.
+
+        Returns
+        -------
+        list of str
+            Empty when every recorded run converged.
+        """
         return [rid for rid, row in self.rows.items() if row["status"] != "ok"]
 
     def write(self) -> None:
-        """Write sweep.csv atomically: the header and one row per recorded run."""
+        """Write sweep.csv atomically: the header and one row per recorded run.
+
+        Returns
+        -------
+        None
+            ``path`` holds the header and the recorded rows in run order (runs not yet
+            recorded are left out).
+        """
         buf = io.StringIO()
         wr = csv.writer(buf, lineterminator="\n")
         wr.writerow(self.columns)
