@@ -56,7 +56,32 @@ LABELS = {
 
 
 def scenario(h_over_l: float, obstacle: str, mu: float, kind: str, nx: int = 128) -> Problem:
-    """The similar problem at thickness ratio h/L (L = 1 m) for model ``kind``."""
+    """The similar problem at thickness ratio h/L (L = 1 m) for model ``kind``.
+
+    Load and contact stiffness scale with (h / h0)³ (h0 = 0.05 m, the paper's), the
+    mesh keeps the paper's element height (at least 4 rows), and the obstacle is moved
+    by h − h0 so that the initial gap profile g(x) is the paper's.
+
+    Parameters
+    ----------
+    h_over_l : float
+        Thickness ratio h/L; with L = 1 m it is the thickness h in m.
+    obstacle : str
+        "planar" (level −0.1 m − (h − h0)) or anything else for the circular one
+        (radius 0.9 m).
+    mu : float
+        Friction coefficient (dimensionless).
+    kind : str
+        The model: "bar" or "plane-strain".
+    nx : int
+        Elements along the bar.
+
+    Returns
+    -------
+    Problem
+        The validated problem (distributed law; load −20 s N/m², stiffness 100 s N/m³,
+        s = (h / h0)³).
+    """
     h = h_over_l
     s = (h / H0) ** 3
     ny = max(4, round(2 * h / (2 * H0 / NY0)))
@@ -153,7 +178,19 @@ def _slope(x, y) -> float:
 
 
 def cases(ratios=RATIOS) -> list[tuple[float, str, float]]:
-    """The (h/L, obstacle, μ) of every case pair, in the order of the report."""
+    """The (h/L, obstacle, μ) of every case pair, in the order of the report.
+
+    Parameters
+    ----------
+    ratios : sequence of float
+        The thickness ratios h/L.
+
+    Returns
+    -------
+    list of (float, str, float)
+        Obstacle outermost ("planar", then "circular"), then μ in :data:`MUS`, then
+        the ratios in the order given.
+    """
     return [(r, o, mu) for o in ("planar", "circular") for mu in MUS for r in ratios]
 
 
@@ -229,7 +266,26 @@ def run_study(outdir: Path, ratios=RATIOS, nx: int = 128, *,
 def write_study(outdir: Path, rows: list[dict], wall: float, nx: int,
                 free: list[dict]) -> None:
     """Write model-validity.csv, .png and .md (each atomically) into ``outdir``;
-    ``wall`` (s) and ``nx`` are quoted in the report."""
+    ``wall`` (s) and ``nx`` are quoted in the report.
+
+    Parameters
+    ----------
+    outdir : Path
+        The folder of the three files (created if missing).
+    rows : list of dict
+        The :func:`solve_case` rows (at least one: the CSV header is the first row's keys).
+    wall : float
+        Seconds spent solving (s).
+    nx : int
+        Elements along the bar.
+    free : list of dict
+        The :func:`free_bending` rows.
+
+    Returns
+    -------
+    None
+        model-validity.csv, model-validity.png and model-validity.md are written.
+    """
     outdir.mkdir(parents=True, exist_ok=True)
     buf = io.StringIO()
     wr = csv.DictWriter(buf, fieldnames=list(rows[0]))
@@ -277,7 +333,22 @@ def free_bending(ratios, nx: int = 128) -> list[dict]:
 
 
 def thresholds(rows, q, tol) -> float | None:
-    """The largest h/L at or below which every case has rel_q ≤ tol (None if none)."""
+    """The largest h/L at or below which every case has rel_q ≤ tol (None if none).
+
+    Parameters
+    ----------
+    rows : list of dict
+        The :func:`solve_case` rows.
+    q : str
+        A quantity of :data:`QUANTITIES` (the column ``rel_<q>``).
+    tol : float
+        The relative-difference tolerance (dimensionless).
+
+    Returns
+    -------
+    float or None
+        That h/L; None when even the smallest ratio has a case above ``tol``.
+    """
     ratios = sorted({r["h_over_L"] for r in rows})
     ok = None
     for r in ratios:

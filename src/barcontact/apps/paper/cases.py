@@ -60,17 +60,46 @@ class Case:
 
     @property
     def key(self) -> str:
+        """The case's identifier, used in file and figure names.
+
+        Returns
+        -------
+        str
+            ``<obstacle>-<law>-lam<λ_nc>-mu<μ>-<history>``; without the ``lam`` part for the
+            Signorini law (no stiffness).
+        """
         if self.law == SIGNORINI:
             return f"{self.obstacle}-{self.law}-mu{self.mu:g}-{self.history}"
         return f"{self.obstacle}-{self.law}-lam{self.stiffness:g}-mu{self.mu:g}-{self.history}"
 
     @property
     def label(self) -> str:
+        """The case as readable text, for logs and the report.
+
+        Returns
+        -------
+        str
+            ``<obstacle> <law> λ=<λ_nc> μ=<μ> <history>``, "rigid" in place of λ for the
+            Signorini law.
+        """
         lam = "rigid" if self.law == SIGNORINI else f"λ={self.stiffness:g}"
         return f"{self.obstacle} {self.law} {lam} μ={self.mu:g} {self.history}"
 
     def problem(self, mesh: tuple[int, int]) -> Problem:
-        """The paper's problem (SI units) with this case's choices on mesh (nx, ny)."""
+        """The paper's problem (SI units) with this case's choices on mesh (nx, ny).
+
+        Parameters
+        ----------
+        mesh : (int, int)
+            Elements (nx, ny).
+
+        Returns
+        -------
+        Problem
+            L = 1 m, h = 0.05 m, E = 1000 N/m², ν = 0.3, 11 steps to t = 1.1 s, vertical load
+            −20 N/m², the case's obstacle, law, λ_nc (N/m³; the default for Signorini), μ and
+            load history.  An invalid value raises ConfigError.
+        """
         values = {
             "geometry.length": 1.0, "geometry.half_thickness": 0.05,
             "material.young": 1000.0, "material.poisson": 0.3,
@@ -91,7 +120,14 @@ class Case:
 
 
 def plan() -> dict[str, list[Case]]:
-    """Every use of a case, by purpose.  The same Case may appear in several lists."""
+    """Every use of a case, by purpose.  The same Case may appear in several lists.
+
+    Returns
+    -------
+    dict of str to list of Case
+        Keys ``fig<n>-<law>``, ``table1``, ``limit-<obstacle>``, ``limit-cross-<obstacle>``,
+        ``history-<obstacle>-<law>`` and ``signorini-<obstacle>``.
+    """
     uses: dict[str, list[Case]] = {}
     for law in LAWS:
         for n, (obs, mu) in SINGLE_FIGS.items():
@@ -115,16 +151,48 @@ def plan() -> dict[str, list[Case]]:
 
 
 def signorini_case(obstacle: str) -> Case:
-    """The rigid-foundation case of an obstacle (μ = 0.4, ramp); its stiffness is inf."""
+    """The rigid-foundation case of an obstacle (μ = 0.4, ramp); its stiffness is inf.
+
+    Parameters
+    ----------
+    obstacle : str
+        "planar" or "circular".
+
+    Returns
+    -------
+    Case
+    """
     return Case(obstacle, SIGNORINI, math.inf)
 
 
 def distinct_cases(uses: dict[str, list[Case]]) -> list[Case]:
-    """The deduplicated cases, the most expensive (stiffest) first for load balance."""
+    """The deduplicated cases, the most expensive (stiffest) first for load balance.
+
+    Parameters
+    ----------
+    uses : dict of str to list of Case
+        What :func:`plan` returns.
+
+    Returns
+    -------
+    list of Case
+        Each case once, by decreasing stiffness, then obstacle, law, μ and history.
+    """
     return sorted({c for cs in uses.values() for c in cs},
                   key=lambda c: (-c.stiffness, c.obstacle, c.law, c.mu, c.history))
 
 
 def mesh_for(quick: bool) -> tuple[int, int]:
-    """The mesh (nx, ny) of a run: :data:`QUICK_MESH` for ``quick``, else the paper's."""
+    """The mesh (nx, ny) of a run: :data:`QUICK_MESH` for ``quick``, else the paper's.
+
+    Parameters
+    ----------
+    quick : bool
+        The ``--quick`` flag.
+
+    Returns
+    -------
+    (int, int)
+        :data:`QUICK_MESH` or :data:`PAPER_MESH`.
+    """
     return QUICK_MESH if quick else PAPER_MESH

@@ -41,7 +41,18 @@ __all__ = ["SUSPICIOUS_ENTRY", "PaperReport", "RunInfo", "Table1Summary", "build
 
 
 def write_report(rep: PaperReport) -> str:
-    """The reproduction note (markdown), section by section."""
+    """The reproduction note (markdown), section by section.
+
+    Parameters
+    ----------
+    rep : PaperReport
+        Every number of the note (:func:`build_report`).
+
+    Returns
+    -------
+    str
+        The markdown text of report.md, lines joined by newlines (no trailing newline).
+    """
     lines = section_header(rep.run) + [""]
     for section in (section_verdicts, section_figures_5_8, section_stick_slip,
                     section_frictionless, section_figures_9_10):

@@ -12,10 +12,20 @@ def solve_chunk(chunk: tuple, mesh: tuple[int, int]) -> list:
     """Solve the cases of one task with :func:`barcontact.many.solve_each` (one fast-path
     set-up shared by all).
 
+    Parameters
+    ----------
+    chunk : tuple of Case
+        The cases of the task (see :func:`make_chunks`).
+    mesh : (int, int)
+        The mesh (nx, ny) of every case.
+
     Returns
     -------
     list of (Case, Result, float)
-        Each case, its Result and its solve wall time (s).
+        Each case, its Result (its stress records emptied, to keep the inter-process
+        traffic small) and its solve wall time (s): the whole chunk's for a single case,
+        else the Result's ``solve_time_s`` or, if that is 0, the chunk's share.  Whatever
+        :func:`barcontact.many.solve_each` raises propagates.
     """
     t0 = time.perf_counter()
     results = solve_each([c.problem(mesh) for c in chunk])
@@ -35,7 +45,20 @@ def make_chunks(cases: list[Case], jobs: int) -> list[tuple]:
 
     Signorini cases are tasks of their own, first (the costliest solves: the rigid law runs
     on the assembled Newton matrix, without the fast path that a chunk shares), and the
-    others share the remaining 3·jobs − (number of Signorini cases) tasks."""
+    others share the remaining 3·jobs − (number of Signorini cases) tasks.
+
+    Parameters
+    ----------
+    cases : list of Case
+        The distinct cases, stiffest first (:func:`.cases.distinct_cases`).
+    jobs : int
+        Worker processes; 0 or less for one case per task.
+
+    Returns
+    -------
+    list of tuple of Case
+        The tasks, none empty; every case is in exactly one.
+    """
     if jobs <= 0:
         return [(c,) for c in cases]
     rigid = [(c,) for c in cases if c.law == SIGNORINI]
