@@ -65,15 +65,45 @@ class PaperResult:
 
     @property
     def converged(self) -> bool:
+        """True when every case converged.
+
+        Returns
+        -------
+        bool
+            All ``diagnostics`` have ``converged`` True.
+        """
         return all(d.converged for d in self.diagnostics)
 
     @property
     def not_converged(self) -> list[str]:
+        """The cases that did not converge.
+
+        Returns
+        -------
+        list of str
+            Their keys (``CaseDiagnostics.case``), in diagnostics order; empty when all converged.
+        """
         return [d.case for d in self.diagnostics if not d.converged]
 
 
 def check_arguments(jobs: int) -> None:
-    """Raise :class:`PaperError` for arguments :func:`run_paper` cannot take."""
+    """Raise :class:`PaperError` for arguments :func:`run_paper` cannot take.
+
+    Parameters
+    ----------
+    jobs : int
+        Worker processes; must be an int (not a bool) ≥ 1.
+
+    Returns
+    -------
+    None
+        The arguments are valid.
+
+    Raises
+    ------
+    PaperError
+        With key "jobs" otherwise.
+    """
     if not isinstance(jobs, int) or isinstance(jobs, bool) or jobs < 1:
         raise PaperError("jobs", f"must be at least 1, got {jobs!r}")
 
@@ -92,6 +122,13 @@ def run_paper(outdir: Path, *, quick: bool = False, jobs: int = 2,
         Worker processes (≥ 1); 1 solves and draws in this process.
     on_progress : callable, optional
         Receives a :class:`PaperProgress` at each step.
+
+    Returns
+    -------
+    PaperResult
+        The results, diagnostics and report; ``files`` the sorted names of every file
+        written (figures, table1.csv, table1.md, cases.csv, contact.csv, report.md).  A case
+        that does not converge does not raise: see :attr:`PaperResult.converged`.
 
     Raises
     ------
