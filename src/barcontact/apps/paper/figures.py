@@ -41,7 +41,20 @@ QUICK_DPI = 72
 
 
 def fig_name(n: int, law: str) -> str:
-    """The file name of Fig. n under a law: ``figN.png`` for the primary law."""
+    """The file name of Fig. n under a law: ``figN.png`` for the primary law.
+
+    Parameters
+    ----------
+    n : int
+        The paper's figure number.
+    law : str
+        The contact law.
+
+    Returns
+    -------
+    str
+        ``fig<n>.png`` for :data:`~.cases.PRIMARY_LAW`, else ``fig<n>-<law>.png``.
+    """
     return f"fig{n}.png" if law == PRIMARY_LAW else f"fig{n}-{law}.png"
 
 
@@ -51,6 +64,26 @@ def _law_title(law: str) -> str:
 
 
 def draw_single(result, n: int, law: str, path: Path, dpi: int = DPI) -> None:
+    """Draw one of Figs 5-8: the deformed bar and contact status of one case at the final time.
+
+    Parameters
+    ----------
+    result : Result
+        The case's solved run (λ_nc = :data:`~.cases.FIG_STIFFNESS`).
+    n : int
+        The figure number, a key of :data:`~.cases.SINGLE_FIGS`.
+    law : str
+        The contact law (for the title).
+    path : Path
+        The image file.
+    dpi : int
+        Resolution (dots per inch).
+
+    Returns
+    -------
+    None
+        The figure is saved at ``path`` (atomically, :func:`~barcontact.io.atomic.save_figure`).
+    """
     from ...plotting import plot_deformed
 
     obs, mu = SINGLE_FIGS[n]
@@ -61,6 +94,27 @@ def draw_single(result, n: int, law: str, path: Path, dpi: int = DPI) -> None:
 
 
 def draw_panels(results_by_lam: list, n: int, law: str, path: Path, dpi: int = DPI) -> None:
+    """Draw Fig. 9 or 10: the deformed bar in four panels, one per λ_nc of
+    :data:`~.cases.PANEL_STIFFNESS`.
+
+    Parameters
+    ----------
+    results_by_lam : list of Result
+        The four solved runs, in panel order.
+    n : int
+        The figure number, a key of :data:`~.cases.PANEL_FIGS`.
+    law : str
+        The contact law (for the title).
+    path : Path
+        The image file.
+    dpi : int
+        Resolution (dots per inch).
+
+    Returns
+    -------
+    None
+        The figure is saved at ``path`` (atomically, :func:`~barcontact.io.atomic.save_figure`).
+    """
     from ...plotting import _new_figure, legend_handles, plot_deformed
 
     fig = _new_figure((13.0, 7.5), layout=None)
@@ -76,6 +130,24 @@ def draw_panels(results_by_lam: list, n: int, law: str, path: Path, dpi: int = D
 
 
 def draw_table1(rows: list[dict], path: Path, dpi: int = DPI) -> None:
+    """Draw Table 1 as a log-log plot: our max. penetration against λ_nc for both laws and
+    obstacles, beside the paper's values.
+
+    Parameters
+    ----------
+    rows : list of dict
+        :func:`~.analysis.table1_rows` (``obstacle``, ``law``, ``stiffness``,
+        ``max_penetration`` in m).
+    path : Path
+        The image file.
+    dpi : int
+        Resolution (dots per inch).
+
+    Returns
+    -------
+    None
+        The figure is saved at ``path`` (atomically, :func:`~barcontact.io.atomic.save_figure`).
+    """
     from ...plotting import _new_figure
 
     fig = _new_figure((7.5, 5.5), layout=None)
@@ -99,6 +171,25 @@ def draw_table1(rows: list[dict], path: Path, dpi: int = DPI) -> None:
 
 
 def draw_limit(studies: dict, results: dict, path: Path, dpi: int = DPI) -> None:
+    """Draw the λ_nc → ∞ study: penetration × λ_nc, the convergence of d and p to the
+    largest λ_nc, and the pressure profiles of each obstacle.
+
+    Parameters
+    ----------
+    studies : dict
+        Obstacle → :func:`~.analysis.limit_study`.
+    results : dict of Case to Result
+        At least the cases of the studies.
+    path : Path
+        The image file.
+    dpi : int
+        Resolution (dots per inch).
+
+    Returns
+    -------
+    None
+        The figure is saved at ``path`` (atomically, :func:`~barcontact.io.atomic.save_figure`).
+    """
     from matplotlib import colormaps
 
     from ...plotting import _new_figure, pressure_unit
@@ -147,7 +238,22 @@ _SERIES = {("planar", "nodal"): ("C0", "-o"), ("circular", "nodal"): ("C1", "-s"
 def draw_signorini(errors: dict, path: Path, dpi: int = DPI) -> None:
     """‖d_λ − d_S‖ and ‖f_λ − f_S‖ against λ_nc, log-log, both laws and obstacles; the
     points of each fit range are filled, the others open.  errors[obs][law]: the
-    :class:`~.analysis.LawErrors` of :func:`~.analysis.signorini_study`."""
+    :class:`~.analysis.LawErrors` of :func:`~.analysis.signorini_study`.
+
+    Parameters
+    ----------
+    errors : dict
+        Obstacle → law → LawErrors (relative differences, dimensionless).
+    path : Path
+        The image file.
+    dpi : int
+        Resolution (dots per inch).
+
+    Returns
+    -------
+    None
+        The figure is saved at ``path`` (atomically, :func:`~barcontact.io.atomic.save_figure`).
+    """
     from ...plotting import _new_figure
 
     fig = _new_figure((12.0, 5.2), layout=None)
@@ -177,7 +283,23 @@ def draw_signorini(errors: dict, path: Path, dpi: int = DPI) -> None:
 
 def draw_profiles(profiles: dict, path: Path, dpi: int = DPI) -> None:
     """Contact-force profiles c_i p_i at t = T: Signorini against PROFILE_STIFFNESS, one
-    panel per (obstacle, law).  profiles[(obs, law)] = (x, f_S, [(λ, f_λ), ...])."""
+    panel per (obstacle, law).  profiles[(obs, law)] = (x, f_S, [(λ, f_λ), ...]).
+
+    Parameters
+    ----------
+    profiles : dict
+        (obstacle, law) → (x in m, Signorini nodal forces f_S in N/m, list of
+        (λ_nc, nodal forces f_λ in N/m)).
+    path : Path
+        The image file.
+    dpi : int
+        Resolution (dots per inch).
+
+    Returns
+    -------
+    None
+        The figure is saved at ``path`` (atomically, :func:`~barcontact.io.atomic.save_figure`).
+    """
     from matplotlib import colormaps
 
     from ...plotting import _new_figure
@@ -207,6 +329,25 @@ def draw_profiles(profiles: dict, path: Path, dpi: int = DPI) -> None:
 
 
 def draw_history(ramp, const, path: Path, dpi: int = DPI) -> None:
+    """Draw the contact-status maps (node against step) of a case under the ramp and the
+    constant load, side by side.
+
+    Parameters
+    ----------
+    ramp : Result
+        The case under the ramp load.
+    const : Result
+        The same case under the constant load.
+    path : Path
+        The image file.
+    dpi : int
+        Resolution (dots per inch).
+
+    Returns
+    -------
+    None
+        The figure is saved at ``path`` (atomically, :func:`~barcontact.io.atomic.save_figure`).
+    """
     from ...plotting import _new_figure, draw_status_map
 
     fig = _new_figure((15.0, 3.9), layout=None)
@@ -223,7 +364,25 @@ _DRAW = {"single": draw_single, "panels": draw_panels, "table1": draw_table1,
 
 
 def draw_task(kind: str, args: tuple, path: str, dpi: int = DPI) -> tuple[str, float]:
-    """Draw one figure (in a worker process); returns (file name, wall seconds)."""
+    """Draw one figure (in a worker process); returns (file name, wall seconds).
+
+    Parameters
+    ----------
+    kind : str
+        The drawing function: "single", "panels", "table1", "limit", "history",
+        "signorini" or "profiles".
+    args : tuple
+        Its arguments before ``path`` (``FigureSpec.build(results)``).
+    path : str
+        The image file.
+    dpi : int
+        Resolution (dots per inch).
+
+    Returns
+    -------
+    (str, float)
+        The file's name and the drawing wall time (s).  An unknown ``kind`` raises KeyError.
+    """
     path = Path(path)
     t0 = time.perf_counter()
     _DRAW[kind](*args, path, dpi=dpi)
@@ -244,7 +403,14 @@ class FigureSpec:
 
 
 def figure_specs() -> list[FigureSpec]:
-    """Every figure of the run, in drawing order."""
+    """Every figure of the run, in drawing order.
+
+    Returns
+    -------
+    list of FigureSpec
+        Figs 5-10 under both laws, then penetration-vs-stiffness, limit-study,
+        limit-signorini, pressure-profiles and history-<obstacle> per obstacle.
+    """
     specs = _paper_figure_specs()
     t1 = tuple(Case(o, law, s) for o in OBSTACLES for law in LAWS for s in TABLE1_STIFFNESS)
     specs.append(FigureSpec("penetration-vs-stiffness.png", "table1", t1,
@@ -305,7 +471,13 @@ def _profile_args(R):
 
 
 def warm_up() -> None:
-    """Load matplotlib and its fonts once, so that forked workers inherit them."""
+    """Load matplotlib and its fonts once, so that forked workers inherit them.
+
+    Returns
+    -------
+    None
+        A small figure has been rendered in memory; nothing is written.
+    """
     from ...plotting import _new_figure
 
     fig = _new_figure((1, 1))
