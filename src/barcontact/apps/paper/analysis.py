@@ -31,17 +31,53 @@ SLOPE_TOLERANCE = 0.1
 
 
 def final(result, name: str) -> np.ndarray:
-    """The record ``name`` (u, w, pressure, ...) at the last stored step."""
+    """The record ``name`` (u, w, pressure, ...) at the last stored step.
+
+    Parameters
+    ----------
+    result : Result
+        A solved run with at least one stored step (else IndexError).
+    name : str
+        A key of ``result.records``.
+
+    Returns
+    -------
+    ndarray
+        The record at that step, in the record's unit (m for u, w, penetration).
+    """
     return np.asarray(result.records[name][-1])
 
 
 def max_penetration(result) -> float:
-    """The largest penetration at t = T (m), 0 when no node penetrates."""
+    """The largest penetration at t = T (m), 0 when no node penetrates.
+
+    Parameters
+    ----------
+    result : Result
+        A solved run with at least one stored step.
+
+    Returns
+    -------
+    float
+        max(max_i penetration_i, 0) at the last stored step (m).
+    """
     return float(max(np.max(final(result, "penetration")), 0.0))
 
 
 def describe_zones(z: ContactZones) -> str:
-    """One phrase: the contact zone and its runs of stick / slip nodes."""
+    """One phrase: the contact zone and its runs of stick / slip nodes.
+
+    Parameters
+    ----------
+    z : ContactZones
+        The zones of one step.
+
+    Returns
+    -------
+    str
+        "no node in contact", or the zone [x_first, x_last] (m), its node count and each
+        run's status, extent (m) and node count.
+    """
     if z.n_contact == 0:
         return "no node in contact"
     parts = [f"{name} on [{a:.3f}, {b:.3f}] m ({n})" for name, a, b, n in z.runs]
@@ -84,7 +120,22 @@ class CaseDiagnostics:
 
 
 def case_diagnostics(case: Case, result, wall: float) -> CaseDiagnostics:
-    """The diagnostics of one solved case; wall: its solve time (s)."""
+    """The diagnostics of one solved case; wall: its solve time (s).
+
+    Parameters
+    ----------
+    case : Case
+        The case.
+    result : Result
+        Its Result, converged or not; a run without any step gives NaN/0 entries.
+    wall : float
+        Its solve wall time (s).
+
+    Returns
+    -------
+    CaseDiagnostics
+        One row of cases.csv; ``converged`` is the Result's.
+    """
     from ...contact.residuals import coulomb_residuals
 
     s = result.summary()
@@ -143,7 +194,19 @@ class CaseFacts:
 
 
 def case_facts(result) -> CaseFacts:
-    """The :class:`CaseFacts` of a solved Result."""
+    """The :class:`CaseFacts` of a solved Result.
+
+    Parameters
+    ----------
+    result : Result
+        A run with at least one stored step.
+
+    Returns
+    -------
+    CaseFacts
+        At t = T: zones, max. penetration (m), tip w (m), the largest |ξ| over all steps,
+        the nodal contact forces c_i p_i (N/m): largest, its x (m) and their sum.
+    """
     f = result.nodal_contact_forces()
     return CaseFacts(zones=result.zones(), max_penetration=max_penetration(result),
                      tip_w=float(final(result, "w")[-1]),
@@ -157,7 +220,19 @@ TABLE1_COLUMNS = ("obstacle", "law", "stiffness", "max_penetration", "paper_valu
 
 
 def table1_rows(results: dict) -> list[dict]:
-    """One row per (obstacle, law, λ_nc) of Table 1 (keys :data:`TABLE1_COLUMNS`)."""
+    """One row per (obstacle, law, λ_nc) of Table 1 (keys :data:`TABLE1_COLUMNS`).
+
+    Parameters
+    ----------
+    results : dict of Case to Result
+        The solved cases; a needed case that is missing raises KeyError.
+
+    Returns
+    -------
+    list of dict
+        By obstacle, law, then increasing λ_nc: ``max_penetration`` (m), the paper's
+        ``paper_value`` (m) and ``ratio`` = ours / paper.
+    """
     rows = []
     for obs in OBSTACLES:
         for law in LAWS:
@@ -174,7 +249,19 @@ CONTACT_COLUMNS = ("case", "obstacle", "law", "stiffness", "mu", "history", "nod
 
 
 def contact_rows(results: dict) -> list[dict]:
-    """Every bottom node of every case at the final step (keys :data:`CONTACT_COLUMNS`)."""
+    """Every bottom node of every case at the final step (keys :data:`CONTACT_COLUMNS`).
+
+    Parameters
+    ----------
+    results : dict of Case to Result
+        The solved cases; those without any stored step are left out.
+
+    Returns
+    -------
+    list of dict
+        Cases in sorted order, nodes 0..nx: x, w, u_bottom, penetration (m), pressure
+        (the law's unit), traction and the status name.
+    """
     rows = []
     for c in sorted(results):
         r = results[c]
@@ -194,7 +281,22 @@ def contact_rows(results: dict) -> list[dict]:
 
 # ----------------------------------------------------------------------- λ_nc → ∞
 def fit_slope(lam, err, lo, hi) -> float:
-    """Least-squares slope of log₁₀ err against log₁₀ λ over λ ∈ [lo, hi] (NaN if < 2)."""
+    """Least-squares slope of log₁₀ err against log₁₀ λ over λ ∈ [lo, hi] (NaN if < 2).
+
+    Parameters
+    ----------
+    lam : array_like
+        λ_nc values (N/m² nodal law, N/m³ distributed law).
+    err : array_like
+        The errors at ``lam`` (dimensionless); non-positive ones are left out.
+    lo, hi : float
+        The fit range of λ_nc, inclusive.
+
+    Returns
+    -------
+    float
+        The slope; NaN when fewer than two points qualify.
+    """
     lam, err = np.asarray(lam), np.asarray(err)
     sel = (lam >= lo) & (lam <= hi) & (err > 0)
     if sel.sum() < 2:
@@ -235,7 +337,21 @@ class LimitStudy:
 
 
 def limit_study(results: dict, obstacle: str) -> LimitStudy:
-    """The :class:`LimitStudy` of one obstacle."""
+    """The :class:`LimitStudy` of one obstacle.
+
+    Parameters
+    ----------
+    results : dict of Case to Result
+        The solved cases; a needed case that is missing raises KeyError.
+    obstacle : str
+        "planar" or "circular".
+
+    Returns
+    -------
+    LimitStudy
+        The primary law at every λ_nc of LIMIT_STIFFNESS against the largest, and the
+        other law at the largest.
+    """
     cases = [Case(obstacle, PRIMARY_LAW, s) for s in LIMIT_STIFFNESS]
     ref = results[cases[-1]]
     d_ref, p_ref = _state(ref), final(ref, "pressure")
@@ -259,7 +375,20 @@ def limit_study(results: dict, obstacle: str) -> LimitStudy:
 
 
 def local_slopes(lam, err) -> np.ndarray:
-    """log₁₀(e_{k+1}/e_k) / log₁₀(λ_{k+1}/λ_k): the slope of each interval (decade)."""
+    """log₁₀(e_{k+1}/e_k) / log₁₀(λ_{k+1}/λ_k): the slope of each interval (decade).
+
+    Parameters
+    ----------
+    lam : array_like
+        Increasing λ_nc values.
+    err : array_like
+        The errors at ``lam`` (positive; else NaN or inf slopes).
+
+    Returns
+    -------
+    ndarray
+        len(lam) − 1 slopes.
+    """
     lam, err = np.log10(np.asarray(lam)), np.log10(np.asarray(err))
     return np.diff(err) / np.diff(lam)
 
@@ -270,7 +399,25 @@ def asymptotic_range(lam, same, errs, tol: float = SLOPE_TOLERANCE):
     one and (b) over which the log-log curves of every error in ``errs`` are straight:
     each interval's slope within ``tol`` of the slope of the last interval.  Nothing is
     assumed about the value of the slope.  When even the last interval fails (a), the two
-    largest λ are used and flagged.  Returns (lo, hi, fallback)."""
+    largest λ are used and flagged.  Returns (lo, hi, fallback).
+
+    Parameters
+    ----------
+    lam : array_like
+        Increasing λ_nc values (at least two).
+    same : array_like of bool
+        Per λ: the status at t = T equals the Signorini one.
+    errs : list of array_like
+        The error series at ``lam``.
+    tol : float
+        Tolerance on the local slope (per decade).
+
+    Returns
+    -------
+    (float, float, bool)
+        lo and hi, the λ_nc range (hi is the largest λ), and fallback: True when the two
+        largest λ are used because their status differs from the Signorini one.
+    """
     n = len(lam)
     slopes = [local_slopes(lam, e) for e in errs]
     fallback = not (same[-1] and same[-2])
@@ -361,7 +508,20 @@ def signorini_study(results: dict, obstacle: str) -> SignoriniStudy:
 
     d = (u at every node, w) at t = T; f = c_i p_i (Result.nodal_contact_forces).
     Relative differences in the Euclidean norm of the nodal vectors (l2) and in the
-    max-norm (inf)."""
+    max-norm (inf).
+
+    Parameters
+    ----------
+    results : dict of Case to Result
+        The solved cases; a needed case that is missing raises KeyError.
+    obstacle : str
+        "planar" or "circular".
+
+    Returns
+    -------
+    SignoriniStudy
+        ``laws`` maps each law to its :class:`LawErrors`.
+    """
     sig = results[signorini_case(obstacle)]
     d_s, f_s = _state(sig), sig.nodal_contact_forces()
     st_s = final(sig, "status")
@@ -420,7 +580,22 @@ def _history_run(r) -> HistoryRun:
 
 
 def history_study(results: dict, obstacle: str, law: str) -> dict:
-    """{"ramp": HistoryRun, "constant": HistoryRun} of one (obstacle, law)."""
+    """{"ramp": HistoryRun, "constant": HistoryRun} of one (obstacle, law).
+
+    Parameters
+    ----------
+    results : dict of Case to Result
+        The solved cases; a needed case that is missing raises KeyError.
+    obstacle : str
+        "planar" or "circular".
+    law : str
+        The contact law.
+
+    Returns
+    -------
+    dict
+        "ramp" and "constant" → the :class:`HistoryRun` of the λ_nc = 100, μ = 0.4 case.
+    """
     return {h: _history_run(results[Case(obstacle, law, FIG_STIFFNESS, MU, h)])
             for h in ("ramp", "constant")}
 
@@ -446,7 +621,18 @@ class Errata:
 
 
 def element_errata(mesh: tuple[int, int]) -> Errata:
-    """Numbers behind the three misprints of (4.9), from the package's exact K^e."""
+    """Numbers behind the three misprints of (4.9), from the package's exact K^e.
+
+    Parameters
+    ----------
+    mesh : (int, int)
+        (nx, ny): the element is a = 1/nx m by b = 0.1/ny m (the paper's bar).
+
+    Returns
+    -------
+    Errata
+        E = 1000 N/m², ν = 0.3; K entries in N/m² (per unit depth).
+    """
     from ...fem.element import element_stiffness, strain_matrix
 
     a, b = 1.0 / mesh[0], 0.1 / mesh[1]
