@@ -28,7 +28,19 @@ from .report_data import PaperReport, RunInfo, Table1Summary
 
 # ----------------------------------------------------------------------- text helpers
 def table1_markdown(rows: list[dict]) -> str:
-    """Table 1 as a markdown table, ours against the paper."""
+    """Table 1 as a markdown table, ours against the paper.
+
+    Parameters
+    ----------
+    rows : list of dict
+        :func:`~.analysis.table1_rows` (``obstacle``, ``law``, ``stiffness``,
+        ``max_penetration`` and ``paper_value`` in m, ``ratio``).
+
+    Returns
+    -------
+    str
+        The header, the alignment row and one line per row, each ended by a newline.
+    """
     lines = ["| obstacle | law | λ_nc | max. penetration (m) | paper (m) | ratio ours/paper |",
              "|---|---|---:|---:|---:|---:|"]
     for r in rows:
@@ -43,7 +55,19 @@ def _factor(rng) -> float:
 
 
 def planar_verdict(z: ContactZones) -> str:
-    """The paper's Fig. 5 reading: a stick block at the right end, slip to its left."""
+    """The paper's Fig. 5 reading: a stick block at the right end, slip to its left.
+
+    Parameters
+    ----------
+    z : ContactZones
+        The zones at t = T.
+
+    Returns
+    -------
+    str
+        "yes" when both hold, "partly (stick at the right end, but no slip zone)" when
+        only the stick block does, else "no".
+    """
     if z.stick_at_right and z.slip_left_of_stick:
         return "yes"
     if z.stick_at_right:
@@ -65,7 +89,19 @@ def _first_order(slope: float, tol: float = 0.15) -> bool:
 
 # ----------------------------------------------------------------------- sections
 def section_verdicts(rep: PaperReport) -> list[str]:
-    """The verdict table: each claim of the paper, reproduced or not, and why."""
+    """The verdict table: each claim of the paper, reproduced or not, and why.
+
+    Parameters
+    ----------
+    rep : PaperReport
+        Every number of the note (:func:`~.report_data.build_report`).
+
+    Returns
+    -------
+    list of str
+        The section's markdown lines, without newlines (:func:`~.report.write_report`
+        joins them); they only format and compare numbers of ``rep``.
+    """
     rows = _verdicts_figures(rep) + _verdicts_limits(rep)
     return (["## Verdict at a glance", "", "| paper's claim | reproduced? | evidence |",
              "|---|---|---|"] + [f"| {a} | {b} | {c} |" for a, b, c in rows] + [""])
@@ -128,7 +164,19 @@ def _verdicts_limits(rep: PaperReport) -> list[tuple]:
 
 
 def section_header(run: RunInfo) -> list[str]:
-    """Title, how the note was made, the set-up and the case count."""
+    """Title, how the note was made, the set-up and the case count.
+
+    Parameters
+    ----------
+    run : RunInfo
+        Mesh, version, worker processes, case counts and wall times (s).
+
+    Returns
+    -------
+    list of str
+        The section's markdown lines, without newlines (:func:`~.report.write_report`
+        joins them); they only format and compare numbers of ``run``.
+    """
     mesh = run.mesh
     quick = run.quick
     L: list[str] = []
@@ -169,7 +217,19 @@ def section_header(run: RunInfo) -> list[str]:
 
 
 def section_figures_5_8(rep: PaperReport) -> list[str]:
-    """Figs 5-8: one paragraph per figure, both laws."""
+    """Figs 5-8: one paragraph per figure, both laws.
+
+    Parameters
+    ----------
+    rep : PaperReport
+        Every number of the note (:func:`~.report_data.build_report`).
+
+    Returns
+    -------
+    list of str
+        The section's markdown lines, without newlines (:func:`~.report.write_report`
+        joins them); they only format and compare numbers of ``rep``.
+    """
     L: list[str] = []
     add = L.append
     add("## Figures 5–8: deformed bar and interface tractions, λ_nc = 100")
@@ -200,7 +260,19 @@ def section_figures_5_8(rep: PaperReport) -> list[str]:
 
 
 def section_stick_slip(rep: PaperReport) -> list[str]:
-    """Where the stick and slip zones lie, against the paper's text."""
+    """Where the stick and slip zones lie, against the paper's text.
+
+    Parameters
+    ----------
+    rep : PaperReport
+        Every number of the note (:func:`~.report_data.build_report`).
+
+    Returns
+    -------
+    list of str
+        The section's markdown lines, without newlines (:func:`~.report.write_report`
+        joins them); they only format and compare numbers of ``rep``.
+    """
     L: list[str] = []
     add = L.append
     add("### Stick and slip zones")
@@ -258,7 +330,19 @@ def _stick_slip_verdict(rep: PaperReport) -> list[str]:
 
 
 def section_frictionless(rep: PaperReport) -> list[str]:
-    """Figs 6 and 8: μ = 0, no node may stick."""
+    """Figs 6 and 8: μ = 0, no node may stick.
+
+    Parameters
+    ----------
+    rep : PaperReport
+        Every number of the note (:func:`~.report_data.build_report`).
+
+    Returns
+    -------
+    list of str
+        The section's markdown lines, without newlines (:func:`~.report.write_report`
+        joins them); they only format and compare numbers of ``rep``.
+    """
     L: list[str] = []
     add = L.append
     add("### Frictionless cases (Figs 6 and 8)")
@@ -282,7 +366,19 @@ def section_frictionless(rep: PaperReport) -> list[str]:
 
 
 def section_figures_9_10(rep: PaperReport) -> list[str]:
-    """Figs 9 and 10: the penetration at λ_nc = 1 … 1000."""
+    """Figs 9 and 10: the penetration at λ_nc = 1 … 1000.
+
+    Parameters
+    ----------
+    rep : PaperReport
+        Every number of the note (:func:`~.report_data.build_report`).
+
+    Returns
+    -------
+    list of str
+        The section's markdown lines, without newlines (:func:`~.report.write_report`
+        joins them); they only format and compare numbers of ``rep``.
+    """
     L: list[str] = []
     add = L.append
     add("## Figures 9 and 10: λ_nc = 1, 10, 100, 1000")
@@ -312,7 +408,19 @@ def section_figures_9_10(rep: PaperReport) -> list[str]:
 
 
 def section_table1(t1: Table1Summary) -> list[str]:
-    """Table 1 against the paper: the table, the ratios and which law is closest."""
+    """Table 1 against the paper: the table, the ratios and which law is closest.
+
+    Parameters
+    ----------
+    t1 : Table1Summary
+        Table 1's rows and their comparison with the paper.
+
+    Returns
+    -------
+    list of str
+        The section's markdown lines, without newlines (:func:`~.report.write_report`
+        joins them); they only format and compare numbers of ``t1``.
+    """
     L: list[str] = []
     add = L.append
     add("## Table 1: maximum penetration, μ = 0.4")
@@ -346,7 +454,13 @@ def section_table1(t1: Table1Summary) -> list[str]:
 
 
 def section_units() -> list[str]:
-    """Which unit of λ_nc the paper's N/m² points to."""
+    """Which unit of λ_nc the paper's N/m² points to.
+
+    Returns
+    -------
+    list of str
+        The subsection's markdown lines, without newlines; fixed text, the same for every run.
+    """
     L: list[str] = []
     add = L.append
     add("### Units of λ_nc")
@@ -362,7 +476,19 @@ def section_units() -> list[str]:
 
 
 def section_suspicious_entry(rep: PaperReport) -> list[str]:
-    """The planar λ_nc = 1e4 entry of Table 1, which rises where it should fall."""
+    """The planar λ_nc = 1e4 entry of Table 1, which rises where it should fall.
+
+    Parameters
+    ----------
+    rep : PaperReport
+        Every number of the note (:func:`~.report_data.build_report`).
+
+    Returns
+    -------
+    list of str
+        The section's markdown lines, without newlines (:func:`~.report.write_report`
+        joins them); they only format and compare numbers of ``rep``.
+    """
     L: list[str] = []
     add = L.append
     add("### The planar λ_nc = 1e4 entry")
@@ -392,7 +518,19 @@ def section_suspicious_entry(rep: PaperReport) -> list[str]:
 
 
 def section_history(rep: PaperReport) -> list[str]:
-    """The unstated load history: ramp against constant load."""
+    """The unstated load history: ramp against constant load.
+
+    Parameters
+    ----------
+    rep : PaperReport
+        Every number of the note (:func:`~.report_data.build_report`).
+
+    Returns
+    -------
+    list of str
+        The section's markdown lines, without newlines (:func:`~.report.write_report`
+        joins them); they only format and compare numbers of ``rep``.
+    """
     L: list[str] = []
     add = L.append
     add("## The unstated load history")
@@ -479,7 +617,19 @@ def _history_patterns(rep: PaperReport) -> list[str]:
 
 
 def section_errata(e: Errata) -> list[str]:
-    """The misprints of the element matrix (4.9), with the numbers that show them."""
+    """The misprints of the element matrix (4.9), with the numbers that show them.
+
+    Parameters
+    ----------
+    e : Errata
+        The numbers of :func:`~.analysis.element_errata` (a, b in m; K entries in N/m²).
+
+    Returns
+    -------
+    list of str
+        The section's markdown lines, without newlines (:func:`~.report.write_report`
+        joins them); they only format and compare numbers of ``e``.
+    """
     L: list[str] = []
     add = L.append
     add("## Errata in the element matrix (4.9)")
@@ -507,7 +657,19 @@ def section_errata(e: Errata) -> list[str]:
 
 
 def section_diagnostics(rep: PaperReport) -> list[str]:
-    """The solver diagnostics of every case, and the cases that need care."""
+    """The solver diagnostics of every case, and the cases that need care.
+
+    Parameters
+    ----------
+    rep : PaperReport
+        Every number of the note (:func:`~.report_data.build_report`).
+
+    Returns
+    -------
+    list of str
+        The section's markdown lines, without newlines (:func:`~.report.write_report`
+        joins them); they only format and compare numbers of ``rep``.
+    """
     diag = list(rep.diagnostics.values())
     L: list[str] = []
     add = L.append

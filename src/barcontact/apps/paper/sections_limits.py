@@ -21,7 +21,19 @@ from .sections import _first_order, _yes
 
 
 def section_limit(rep: PaperReport) -> list[str]:
-    """λ_nc → ∞ against the λ_nc = 1e8 reference (the paper's conclusion)."""
+    """λ_nc → ∞ against the λ_nc = 1e8 reference (the paper's conclusion).
+
+    Parameters
+    ----------
+    rep : PaperReport
+        Every number of the note (:func:`~.report_data.build_report`).
+
+    Returns
+    -------
+    list of str
+        The section's markdown lines, without newlines (:func:`~.report.write_report`
+        joins them); they only format and compare numbers of ``rep``.
+    """
     sp = rep.limit["planar"]
     L: list[str] = []
     add = L.append
@@ -71,7 +83,19 @@ def section_limit(rep: PaperReport) -> list[str]:
 
 
 def section_signorini(rep: PaperReport) -> list[str]:
-    """The subsection "Against the rigid (Signorini) limit" of the limit study."""
+    """The subsection "Against the rigid (Signorini) limit" of the limit study.
+
+    Parameters
+    ----------
+    rep : PaperReport
+        Every number of the note (:func:`~.report_data.build_report`).
+
+    Returns
+    -------
+    list of str
+        The section's markdown lines, without newlines (:func:`~.report.write_report`
+        joins them); they only format and compare numbers of ``rep``.
+    """
     studies, mesh = rep.signorini, rep.run.mesh
     L: list[str] = []
     add = L.append
