@@ -60,7 +60,7 @@ class Case:
 
     @property
     def key(self) -> str:
-        """The case's identifier, used in file and figure names.
+        """The case's identifier (the ``case`` column of cases.csv and contact.csv).
 
         Returns
         -------
@@ -74,7 +74,7 @@ class Case:
 
     @property
     def label(self) -> str:
-        """The case as readable text, for logs and the report.
+        """The case as readable text, for the progress messages.
 
         Returns
         -------

@@ -329,8 +329,8 @@ def draw_profiles(profiles: dict, path: Path, dpi: int = DPI) -> None:
 
 
 def draw_history(ramp, const, path: Path, dpi: int = DPI) -> None:
-    """Draw the contact-status maps (node against step) of a case under the ramp and the
-    constant load, side by side.
+    """Draw the contact-status maps (:func:`~barcontact.plotting.draw_status_map`) of a
+    case under the ramp and the constant load, side by side.
 
     Parameters
     ----------

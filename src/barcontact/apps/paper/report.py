@@ -51,7 +51,7 @@ def write_report(rep: PaperReport) -> str:
     Returns
     -------
     str
-        The markdown text of report.md, lines joined by newlines (no trailing newline).
+        The markdown text of report.md, the sections' lines joined by newlines.
     """
     lines = section_header(rep.run) + [""]
     for section in (section_verdicts, section_figures_5_8, section_stick_slip,
