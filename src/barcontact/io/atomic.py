@@ -96,6 +96,12 @@ def atomic_write_text(path: Path, text: str, sync: bool = True) -> None:
         Its whole content.
     sync : bool
         fsync before the rename (see :func:`atomic_write`).
+
+    Returns
+    -------
+    None
+        ``path`` holds ``text`` whole; on any failure it is left as it was and the
+        temporary is removed (the exception propagates).
     """
     atomic_write(path, lambda fh: fh.write(text), sync=sync)
 
@@ -109,6 +115,12 @@ def atomic_write_bytes(path: Path, data: bytes) -> None:
         The file to write.
     data : bytes
         Its whole content.
+
+    Returns
+    -------
+    None
+        ``path`` holds ``data`` whole; on any failure it is left as it was and the
+        temporary is removed (the exception propagates).
     """
     atomic_write(path, lambda fh: fh.write(data), binary=True)
 
@@ -124,6 +136,11 @@ def save_figure(fig, path: Path, **savefig_kw) -> None:
         The image file; its suffix names the format (png, pdf, svg; none: png).
     **savefig_kw
         Passed on to ``savefig`` (``dpi``, ...).
+
+    Returns
+    -------
+    None
+        ``path`` holds the whole image; on any failure it is left as it was.
     """
     path = Path(path)
     atomic_write(path, lambda fh: fig.savefig(fh, format=path.suffix.lstrip(".") or "png",

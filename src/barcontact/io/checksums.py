@@ -22,7 +22,20 @@ RUN_ROOT_ATTRS = ("run_state", "converged", "failed_step", "message")
 
 
 def canonical(value) -> bytes:
-    """Type-tagged bytes of a value as h5py returns it (str and bytes both as UTF-8)."""
+    """Type-tagged bytes of a value as h5py returns it (str and bytes both as UTF-8).
+
+    Parameters
+    ----------
+    value : str, bytes, scalar or array_like
+        A dataset or attribute value as read through h5py.
+
+    Returns
+    -------
+    bytes
+        ``b"str:"`` and the UTF-8 text for a string; ``b"obj:"`` and the ``repr`` of the
+        list for a string or object array; otherwise the dtype string and shape, a colon,
+        and the C-contiguous raw bytes.
+    """
     if isinstance(value, bytes):
         value = value.decode("utf-8", "surrogateescape")
     if isinstance(value, str):
@@ -35,7 +48,21 @@ def canonical(value) -> bytes:
 
 def group_values(g, root=None) -> dict:
     """Every dataset (``name``) and attribute (``@name``) of h5py group ``g``, read, and
-    with ``root`` (the file) the run-end root attributes (``/name``) that are present."""
+    with ``root`` (the file) the run-end root attributes (``/name``) that are present.
+
+    Parameters
+    ----------
+    g : h5py.Group
+        The group to read.
+    root : h5py.File, optional
+        The file; with it, the present ``RUN_ROOT_ATTRS`` are added as ``/name``.
+
+    Returns
+    -------
+    dict
+        {member: value}; the digest attribute itself is left out, and a subgroup is
+        kept as the h5py object (not read).
+    """
     import h5py
 
     values = {}
@@ -50,7 +77,18 @@ def group_values(g, root=None) -> dict:
 
 
 def digests(values: dict) -> dict:
-    """{member: SHA-256 hex digest} of :func:`group_values` output."""
+    """{member: SHA-256 hex digest} of :func:`group_values` output.
+
+    Parameters
+    ----------
+    values : dict
+        {member: value}, keyed as in :func:`group_values`.
+
+    Returns
+    -------
+    dict
+        {member: SHA-256 hex digest of :func:`canonical` of its value}.
+    """
     return {k: hashlib.sha256(canonical(v)).hexdigest() for k, v in values.items()}
 
 
@@ -69,6 +107,11 @@ def seal(g, root=None, override: dict | None = None, values: dict | None = None)
     values : dict, optional
         Every member's value as written, keyed as in :func:`group_values`, each of the
         dtype it has in the file; instead of reading the group back.
+
+    Returns
+    -------
+    None
+        ``g.attrs["sha256"]`` holds the JSON table of :func:`digests` (sorted keys).
     """
     values = dict(values) if values is not None else group_values(g, root)
     values.update(override or {})
@@ -76,7 +119,20 @@ def seal(g, root=None, override: dict | None = None, values: dict | None = None)
 
 
 def member(label: str, key: str) -> str:
-    """How a member is named in messages: ``step 3 'u'``, ``step 3 attribute 'time'``."""
+    """How a member is named in messages: ``step 3 'u'``, ``step 3 attribute 'time'``.
+
+    Parameters
+    ----------
+    label : str
+        The group as named in messages (``step 3``).
+    key : str
+        The member, keyed as in :func:`group_values` (``name``, ``@name``, ``/name``).
+
+    Returns
+    -------
+    str
+        ``"LABEL 'name'"``, ``"LABEL attribute 'name'"`` or ``"root attribute 'name'"``.
+    """
     if key.startswith("/"):
         return f"root attribute '{key[1:]}'"
     if key.startswith("@"):
@@ -85,7 +141,24 @@ def member(label: str, key: str) -> str:
 
 
 def verify(label: str, stored, values: dict) -> str | None:
-    """What is wrong with group ``label`` given its stored digest attribute, or None."""
+    """What is wrong with group ``label`` given its stored digest attribute, or None.
+
+    Parameters
+    ----------
+    label : str
+        The group as named in messages.
+    stored : str or None
+        The stored ``sha256`` attribute (None when absent).
+    values : dict
+        The group's values as read, keyed as in :func:`group_values`.
+
+    Returns
+    -------
+    str or None
+        None when every member has a checksum that matches and none is missing;
+        otherwise one line: no checksum, an unreadable one, a missing member, a member
+        without a checksum, or a mismatch (the first in sorted member order).
+    """
     if stored is None:
         return f"{label} has no checksum"
     try:
@@ -114,7 +187,33 @@ _KINDS = {"int": ("iu", "an integer"), "real": ("iuf", "a real number"),
 
 def typed(label: str, values: dict, key: str, kind: str, shape=None):
     """``values[key]`` checked to be of ``kind`` (and ``shape``); returns the value, or
-    raises ValueError with the one-line reason (the caller adds the file name)."""
+    raises ValueError with the one-line reason (the caller adds the file name).
+
+    Parameters
+    ----------
+    label : str
+        The group as named in messages.
+    values : dict
+        The group's values, keyed as in :func:`group_values`.
+    key : str
+        The member to check.
+    kind : str
+        ``"str"``, ``"int"``, ``"real"`` (finite), ``"bool"``, ``"float array"`` or
+        ``"int array"``.
+    shape : tuple, optional
+        Expected shape of an array; an entry None accepts any length.
+
+    Returns
+    -------
+    object
+        ``values[key]``, as stored; for ``"str"`` decoded to ``str``.
+
+    Raises
+    ------
+    ValueError
+        The member is missing, of another type or dimension, of another shape, not
+        UTF-8 text, or (``"real"``) not finite.
+    """
     where = member(label, key)
     if key not in values:
         raise ValueError(f"{label} has no {where[len(label) + 1:]}")
@@ -148,7 +247,27 @@ def _what(v) -> str:
 
 
 def unexpected(label: str, values: dict, known) -> None:
-    """Raise ValueError naming the first member of ``values`` not in ``known``."""
+    """Raise ValueError naming the first member of ``values`` not in ``known``.
+
+    Parameters
+    ----------
+    label : str
+        The group as named in messages.
+    values : dict
+        The group's values, keyed as in :func:`group_values`.
+    known : container of str
+        The accepted members.
+
+    Returns
+    -------
+    None
+        Every member of ``values`` is in ``known``.
+
+    Raises
+    ------
+    ValueError
+        Naming the first (sorted) unexpected member.
+    """
     extra = sorted(k for k in values if k not in known)
     if extra:
         raise ValueError(f"{label}: unexpected member {extra[0].lstrip('@')!r}")

@@ -85,7 +85,20 @@ def _protected(path: Path, config: Path | None) -> str | None:
 
 
 def read_marker(path: Path) -> dict | None:
-    """The marker of OUTDIR ``path`` as a dict, or None if it has none (or not a valid one)."""
+    """The marker of OUTDIR ``path`` as a dict, or None if it has none (or not a valid one).
+
+    Parameters
+    ----------
+    path : Path
+        The OUTDIR.
+
+    Returns
+    -------
+    dict or None
+        The parsed JSON of ``path / MARKER``; None when it is missing, not a regular file,
+        unreadable, not JSON, not a JSON object, or its ``"command"`` is not one of
+        ``WRITES``.
+    """
     try:
         st = os.lstat(path / MARKER)
         if not stat.S_ISREG(st.st_mode):
@@ -97,7 +110,21 @@ def read_marker(path: Path) -> dict | None:
 
 
 def foreign_entries(path: Path, command: str) -> list[str]:
-    """Entries of the tree ``path`` (relative, sorted) that ``command`` does not write."""
+    """Entries of the tree ``path`` (relative, sorted) that ``command`` does not write.
+
+    Parameters
+    ----------
+    path : Path
+        The OUTDIR.
+    command : str
+        A key of ``WRITES`` (the command whose output ``path`` holds).
+
+    Returns
+    -------
+    list of str
+        Paths relative to ``path``, directories with a trailing ``/``; the marker, the
+        lock and the temporaries count as written. Empty when nothing is foreign.
+    """
     allowed = WRITES[command] + TEMPORARIES + (MARKER, LOCK)
     out = []
 
@@ -127,7 +154,32 @@ def check(path: Path, overwrite: bool, resumable: bool = False,
           config: Path | None = None) -> str:
     """Decide, without touching anything, what to do with OUTDIR ``path``: ``"create"``,
     ``"use"`` (an empty directory) or ``"replace"`` (a barcontact output, --overwrite).
-    Raises OutdirError saying what is in the way."""
+
+    Parameters
+    ----------
+    path : Path
+        The OUTDIR.
+    overwrite : bool
+        ``--overwrite`` was given: a barcontact output may be replaced.
+    resumable : bool
+        The command has ``--resume``, so the refusal of an existing OUTDIR offers it.
+    config : Path, optional
+        The config file: a directory holding it is never replaced.
+
+    Returns
+    -------
+    str
+        ``"create"`` (``path`` does not exist), ``"use"`` (an empty directory) or
+        ``"replace"``.
+
+    Raises
+    ------
+    OutdirError
+        Saying what is in the way: ``path`` cannot be inspected or read, is not a
+        directory, is not empty and has no marker, exists without ``overwrite``, is
+        protected (root, home, the working directory or a parent, a directory holding
+        ``config``), or holds files barcontact did not write.
+    """
     try:
         st = os.lstat(path)
     except FileNotFoundError:
@@ -188,7 +240,20 @@ class Lock:
         _HELD.append(self)
 
     def release(self, clean: bool = True) -> None:
-        """Remove the temporaries left in OUTDIR (``clean``), then drop the lock."""
+        """Remove the temporaries left in OUTDIR (``clean``), then drop the lock.
+
+        Parameters
+        ----------
+        clean : bool
+            Remove the temporaries (:func:`remove_temporaries`) before unlocking.
+
+        Returns
+        -------
+        None
+            The lock file descriptor is closed and ``self.fd`` is None (even when the
+            removal raised); the lock no longer counts for :func:`release_all`. A second
+            call does nothing.
+        """
         if self.fd is None:
             return
         try:
@@ -207,7 +272,14 @@ _HELD: list[Lock] = []
 
 def release_all() -> None:
     """Release every OUTDIR lock of this process, removing its temporaries first; the
-    CLI calls it when a command ends, however it ends."""
+    CLI calls it when a command ends, however it ends.
+
+    Returns
+    -------
+    None
+        Every held lock is released; an ``OSError`` while cleaning (OUTDIR vanished or
+        unwritable) is ignored.
+    """
     for lock in _HELD:
         try:
             lock.release()
@@ -217,7 +289,18 @@ def release_all() -> None:
 
 def remove_temporaries(path: Path) -> list[Path]:
     """Delete barcontact's temporaries (``.NAME.*.tmp``) in the tree ``path``; call only
-    while holding its :class:`Lock`, since another process's temporaries look the same."""
+    while holding its :class:`Lock`, since another process's temporaries look the same.
+
+    Parameters
+    ----------
+    path : Path
+        The OUTDIR.
+
+    Returns
+    -------
+    list of Path
+        The files deleted (regular files, not symlinks, matching ``TEMPORARIES``).
+    """
     gone = []
     for dirpath, dirnames, filenames in os.walk(path):
         for name in filenames:
@@ -253,7 +336,32 @@ def _empty(path: Path) -> None:
 def prepare(path: Path, command: str, overwrite: bool, resumable: bool = False,
             config: Path | None = None) -> Lock:
     """Make ``path`` an empty, marked and locked OUTDIR for ``command`` (see the module
-    docstring for what is refused); returns the held :class:`Lock`."""
+    docstring for what is refused); returns the held :class:`Lock`.
+
+    Parameters
+    ----------
+    path : Path
+        The OUTDIR.
+    command : str
+        The command writing it (a key of ``WRITES``), recorded in the marker.
+    overwrite : bool
+        ``--overwrite`` was given: a barcontact output may be replaced.
+    resumable : bool
+        The command has ``--resume``, so the refusal of an existing OUTDIR offers it.
+    config : Path, optional
+        The config file: a directory holding it is never replaced.
+
+    Returns
+    -------
+    Lock
+        The held lock on ``path``, which is then empty but for its marker and lock.
+
+    Raises
+    ------
+    OutdirError
+        As :func:`check`; also when ``path`` cannot be created, appeared or changed while
+        starting, or is locked by another process.
+    """
     path = Path(path)
     action = check(path, overwrite, resumable, config)
     try:
@@ -286,7 +394,26 @@ def prepare(path: Path, command: str, overwrite: bool, resumable: bool = False,
 
 def open_existing(path: Path, command: str) -> Lock:
     """Lock the OUTDIR of an earlier ``command`` run (``--resume``) and remove the
-    temporaries a killed run left; refuses a directory without the marker."""
+    temporaries a killed run left; refuses a directory without the marker.
+
+    Parameters
+    ----------
+    path : Path
+        The OUTDIR to resume.
+    command : str
+        The command resuming; must be the one in the marker.
+
+    Returns
+    -------
+    Lock
+        The held lock on ``path``.
+
+    Raises
+    ------
+    OutdirError
+        ``path`` is missing, not a directory, has no valid marker, holds the output of
+        another command, or is locked by another process.
+    """
     path = Path(path)
     try:
         st = os.lstat(path)
@@ -317,6 +444,11 @@ def check_output_name(path: Path) -> None:
     ----------
     path : Path
         The OUTDIR as given.
+
+    Returns
+    -------
+    None
+        ``path`` exists or is simply not found: the name is usable.
 
     Raises
     ------

@@ -91,7 +91,14 @@ class RunOutcome:
 
     @property
     def converged(self) -> bool:
-        """True when every step of the history converged (``result.converged``)."""
+        """True when every step of the history converged (``result.converged``).
+
+        Returns
+        -------
+        bool
+            ``self.result.converged``: False when a step failed or the run stopped
+            before its last step.
+        """
         return self.result.converged
 
 

@@ -26,7 +26,19 @@ HISTORY_NAME = "history.csv"
 
 def format_cell(value):
     """The CSV form of one value: a float by ``repr`` (exact round trip), None as an
-    empty cell, anything else as the csv module writes it (``str``)."""
+    empty cell, anything else as the csv module writes it (``str``).
+
+    Parameters
+    ----------
+    value : object
+        One cell's value.
+
+    Returns
+    -------
+    str or object
+        ``""`` for None, ``repr(float(value))`` for a Python or numpy float, otherwise
+        ``value`` itself (for the csv module to format).
+    """
     if value is None:
         return ""
     if isinstance(value, (float, np.floating)):
@@ -75,6 +87,11 @@ def write_csv(path: Path, rows: Iterable[Mapping | Sequence], columns: Sequence[
         The CSV file (replaced atomically, :func:`barcontact.io.atomic.atomic_write`).
     rows, columns, cell, lineterminator
         As for :func:`csv_text`.
+
+    Returns
+    -------
+    None
+        ``path`` holds the whole CSV text; on failure it is left as it was.
     """
     atomic_write_text(path, csv_text(rows, columns, cell=cell, lineterminator=lineterminator))
 
@@ -88,6 +105,11 @@ def write_summary(result: Result, path: Path) -> None:
         The run to summarise (keys: docs/results-format.md).
     path : Path
         Usually ``OUTDIR/summary.json``.
+
+    Returns
+    -------
+    None
+        ``path`` holds the whole summary; on failure it is left as it was.
     """
     atomic_write_text(path, json.dumps(result.summary(), indent=2) + "\n")
 
@@ -103,6 +125,12 @@ def write_contact_csv(result: Result, path: Path) -> None:
         Usually ``OUTDIR/contact.csv``; columns :data:`~barcontact.results.CONTACT_COLUMNS`
         (x, w, u, gap, penetration in m; pressure, traction in N/m² or N/m by the law;
         status stick/slip/separated).
+
+    Returns
+    -------
+    None
+        ``path`` holds the whole table (numbers as ``repr`` of floats); on failure it
+        is left as it was.
     """
     def cell(v):  # every column but status is a number: always written as a float
         return v if isinstance(v, str) else repr(float(v))
@@ -112,7 +140,18 @@ def write_contact_csv(result: Result, path: Path) -> None:
 
 def history_rows(result: Result) -> list[dict]:
     """The rows of history.csv: one dict per stored step, :meth:`Result.history`'s
-    columns as Python ints and floats."""
+    columns as Python ints and floats.
+
+    Parameters
+    ----------
+    result : Result
+        The run.
+
+    Returns
+    -------
+    list of dict
+        {column: value} per stored step, in step order; empty with no stored step.
+    """
     cols = result.history()
     return [{k: v[i].item() for k, v in cols.items()} for i in range(len(result.steps))]
 
@@ -130,5 +169,10 @@ def write_history_csv(result: Result, path: Path) -> None:
         total loads, forces and reactions in N/m per unit depth; tip deflection and
         max penetration in m; node counts; Newton iterations), the values of
         :meth:`Result.history` (docs/results-format.md).
+
+    Returns
+    -------
+    None
+        ``path`` holds the whole table; on failure it is left as it was.
     """
     write_csv(path, history_rows(result), tuple(HISTORY_COLUMNS))

@@ -169,6 +169,12 @@ def write_series(path, contact: list[str], bar: list[str], sync: bool = True) ->
         The step grids of :func:`xdmf_step_grids`, in time order.
     sync : bool
         fsync each file before its rename (:func:`barcontact.io.atomic.atomic_write`).
+
+    Returns
+    -------
+    None
+        Both files are whole; if writing the contact series fails, ``path`` is not
+        touched.
     """
     path = Path(path)
     atomic_write_text(path.with_name(CONTACT_XDMF), xdmf_series("contact", contact), sync)
@@ -185,6 +191,11 @@ def write_xdmf(path, h5_name: str, nx: int, ny: int, steps: list[tuple[int, floa
         The bar's XDMF file (usually ``OUTDIR/results.xdmf``).
     h5_name, nx, ny, steps
         As for :func:`xdmf_text`.
+
+    Returns
+    -------
+    None
+        Both files are whole (as :func:`write_series`, with fsync).
     """
     grids = [xdmf_step_grids(h5_name, nx, ny, n, t) for n, t in steps]
     write_series(path, [g[0] for g in grids], [g[1] for g in grids])

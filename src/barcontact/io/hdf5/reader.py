@@ -153,6 +153,18 @@ def read_result(path) -> Result:
     ``failed_step`` is None and ``message`` says how many steps the file holds.
     Every value is checked against the SHA-256 digest stored with it.
 
+    Parameters
+    ----------
+    path : str or Path
+        The results file (a ``write_result`` file or the ``results.h5`` of
+        ``barcontact run``).
+
+    Returns
+    -------
+    Result
+        The stored history, bit for bit as written; ``converged``, ``failed_step`` and
+        ``message`` as the run ended (see above for a run that did not finish).
+
     Raises
     ------
     ResultsFileError

@@ -59,6 +59,17 @@ def problem_to_dict(problem: Problem) -> dict:
 
     The volume-load callables ``load.body_x`` / ``load.body_y`` cannot be stored; a
     problem that uses them is stored without them (``body_loads_dropped`` is then set).
+
+    Parameters
+    ----------
+    problem : Problem
+
+    Returns
+    -------
+    dict
+        {section: {field: value}} with tuples as lists; a few fields are left out at
+        their default, and the ``supports`` section when the supports are the default;
+        ``"body_loads_dropped": True`` when a body-load callable was dropped.
     """
     out: dict = {}
     for sec in _SECTIONS:
@@ -108,5 +119,16 @@ def problem_from_dict(data: dict) -> Problem:
 
 
 def step_group_name(n: int) -> str:
-    """The name of step ``n``'s group under ``/steps``: six digits, ``000001``."""
+    """The name of step ``n``'s group under ``/steps``: six digits, ``000001``.
+
+    Parameters
+    ----------
+    n : int
+        The step number (from 1).
+
+    Returns
+    -------
+    str
+        ``n`` zero-padded to six digits.
+    """
     return f"{int(n):06d}"

@@ -339,7 +339,27 @@ class ResultsWriter:
                     options: OutputOptions | None = None) -> ResultsWriter:
         """A writer whose files start with the steps of ``result`` (``--resume``);
         ``result.solve_time_s`` (s) is the running total it continues.  The file is
-        written afresh, so a partly written step of the file it continues is gone."""
+        written afresh, so a partly written step of the file it continues is gone.
+
+        Parameters
+        ----------
+        outdir : path-like
+            The directory of the two files (it must exist).
+        result : Result
+            The steps read back from the file being continued; its problem, ``x``,
+            ``y`` and ``gap`` (m) make the header.
+        config_text : str or None
+            The config TOML, stored verbatim (None: the problem was made in Python).
+        environment : dict, optional
+            What ``/environment`` records (default: this process's).
+        options : OutputOptions, optional
+            The ``[output]`` section (default: every step, every field).
+
+        Returns
+        -------
+        ResultsWriter
+            A writer whose results.h5 and results.xdmf hold the steps of ``result``.
+        """
         return cls(outdir, result.problem, result.x, result.y, result.gap, config_text,
                    result=result, environment=environment, options=options)
 
@@ -348,7 +368,26 @@ class ResultsWriter:
         time (s) is added to the file's running total ``solve_time_s``.  With
         ``options.every > 1`` only every k-th step and the last are stored; a step
         not stored is kept until the next, and stored by :meth:`finish` if the run
-        ends before."""
+        ends before.
+
+        Parameters
+        ----------
+        rec : StepRecord
+            The converged step.
+        solve_time_s : float, optional
+            Its solve time (s); None adds nothing.
+
+        Returns
+        -------
+        None
+            The step is in results.h5 (flushed, ``steps_completed`` set to it) and in
+            results.xdmf, or held as pending when ``every`` skips it.
+
+        Raises
+        ------
+        OSError
+            Writing results.h5 failed (naming the file; e.g. the disk is full).
+        """
         t0 = time.perf_counter()
         self.solve_time_s += solve_time_s or 0.0
         n = rec.step
@@ -407,7 +446,23 @@ class ResultsWriter:
     def finish(self, result: Result) -> None:
         """Store the last step if ``every`` skipped it, then record converged /
         failed_step / message / last residuals / final state, and remove the
-        checkpoint copy (the file is complete)."""
+        checkpoint copy (the file is complete).
+
+        Parameters
+        ----------
+        result : Result
+            The finished history: how the run ended.
+
+        Returns
+        -------
+        None
+            results.h5 is complete and fsynced; the checkpoint copy is gone.
+
+        Raises
+        ------
+        OSError
+            Writing results.h5 failed (naming the file).
+        """
         import h5py
 
         t0 = time.perf_counter()
@@ -452,7 +507,19 @@ def remove_stale_temporaries(outdir) -> list[Path]:
     leaves in OUTDIR; the files they were to replace are intact.  Returns them.  Call it
     only while holding the OUTDIR lock (:class:`barcontact.io.outdir.Lock`): a live
     process's temporaries have the same names.  Superseded by
-    :func:`barcontact.io.outdir.remove_temporaries`, which the lock holder calls."""
+    :func:`barcontact.io.outdir.remove_temporaries`, which the lock holder calls.
+
+    Parameters
+    ----------
+    outdir : path-like
+        The OUTDIR.
+
+    Returns
+    -------
+    list of Path
+        The temporaries deleted (of results.h5, results.xdmf, contact.xdmf,
+        summary.json and contact.csv).
+    """
     gone = []
     for name in (H5_NAME, XDMF_NAME, CONTACT_XDMF, "summary.json", "contact.csv"):
         for tmp in Path(outdir).glob(f".{name}.*.tmp"):
@@ -500,6 +567,12 @@ def write_result(result: Result, path, config_text: str | None = None) -> None:
         The HDF5 file.
     config_text : str, optional
         The config TOML, stored verbatim (None: not given).
+
+    Returns
+    -------
+    None
+        ``path`` holds the whole Result (every step, its digests, how the run ended);
+        on failure it is left as it was.
     """
     path = Path(path)
     with _Replace(path, copy=False) as f:
@@ -525,6 +598,11 @@ def write_outputs(result: Result, outdir, config_text: str | None = None) -> Non
         An existing directory.
     config_text : str, optional
         The config TOML, stored verbatim in results.h5.
+
+    Returns
+    -------
+    None
+        ``outdir`` holds the files listed above, each complete.
     """
     outdir = Path(outdir)
     write_result(result, outdir / H5_NAME, config_text)
