@@ -37,7 +37,19 @@ class ExitCode(enum.IntEnum):
 
     @classmethod
     def for_signal(cls, signum: int) -> int:
-        """The exit code 128 + ``signum`` of a command ended by signal ``signum``."""
+        """The exit code 128 + ``signum`` of a command ended by signal ``signum``.
+
+        Parameters
+        ----------
+        signum : int
+            The signal number.
+
+        Returns
+        -------
+        ExitCode or int
+            The member (``HANGUP``, ``INTERRUPTED``, ``TERMINATED``) when 128 +
+            ``signum`` is one, otherwise the plain int.
+        """
         code = 128 + int(signum)
         return cls(code) if code in cls._value2member_map_ else code
 
@@ -136,7 +148,21 @@ class Progress:
         self.drawn = False
 
     def advance(self, n: int = 1, text: str = "") -> None:
-        """Count ``n`` more units done (0: only show a new ``text``) and redraw."""
+        """Count ``n`` more units done (0: only show a new ``text``) and redraw.
+
+        Parameters
+        ----------
+        n : int
+            Units just done.
+        text : str
+            The text of the line (``{text}`` in the template).
+
+        Returns
+        -------
+        None
+            ``self.done`` is counted even when the display is disabled; when enabled,
+            the line is written and flushed.
+        """
         self.done += n
         if not self.enabled:
             return
@@ -146,7 +172,18 @@ class Progress:
         self.drawn = True
 
     def line(self, text: str = "") -> str:
-        """The current line, without a line end."""
+        """The current line, without a line end.
+
+        Parameters
+        ----------
+        text : str
+            The text of the line (``{text}`` in the template).
+
+        Returns
+        -------
+        str
+            The template filled in; the bar is full when ``total`` is 0.
+        """
         frac = min(self.done / self.total, 1.0) if self.total else 1.0
         fill = int(round(frac * self.width))
         return self.template.format(
@@ -156,7 +193,14 @@ class Progress:
             elapsed=time.perf_counter() - self.t0)
 
     def close(self) -> None:
-        """End the line drawn in place (nothing if nothing was drawn)."""
+        """End the line drawn in place (nothing if nothing was drawn).
+
+        Returns
+        -------
+        None
+            A newline is written when a line was drawn in place, so that what follows
+            starts on its own line.
+        """
         if self.enabled and self.drawn and not self.lines:
             self.stream.write("\n")
             self.stream.flush()
@@ -223,7 +267,20 @@ class Signals:
 def as_usage_error(function):
     """``function`` with its :class:`~barcontact.io.outdir.OutdirError` re-raised as
     :class:`UsageError` (same message): the OUTDIR helpers as the CLI used to export
-    them, before they moved to :mod:`barcontact.io.outdir`."""
+    them, before they moved to :mod:`barcontact.io.outdir`.
+
+    Parameters
+    ----------
+    function : callable
+        The function to wrap.
+
+    Returns
+    -------
+    callable
+        A wrapper with the same signature and metadata (``functools.wraps``) that
+        returns what ``function`` returns and raises :class:`UsageError` in place of
+        ``OutdirError``.
+    """
     from ..io.outdir import OutdirError
 
     @functools.wraps(function)

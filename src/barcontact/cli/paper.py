@@ -81,7 +81,20 @@ def cmd_paper(args) -> ExitCode:
 
 
 def register(subparsers) -> None:
-    """Add the ``paper`` subcommand."""
+    """Add the ``paper`` subcommand.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The ``add_subparsers()`` of the ``barcontact`` parser
+        (:func:`barcontact.cli.main.build_parser`).
+
+    Returns
+    -------
+    None
+        ``paper`` is a subcommand with its options; its parsed ``args.handler`` is
+        :func:`cmd_paper`.
+    """
     p = subparsers.add_parser(
         "paper", help="reproduce the paper's Section 5 (Figs 5-10, Table 1) with a report",
         description=(

@@ -14,7 +14,20 @@ from . import EXIT_OK, prepare_outdir
 
 
 def register(subparsers) -> None:
-    """Add ``barcontact study model-validity -o OUTDIR`` to the parser's ``subparsers``."""
+    """Add ``barcontact study model-validity -o OUTDIR`` to the parser's ``subparsers``.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The ``add_subparsers()`` of the ``barcontact`` parser
+        (:func:`barcontact.cli.main.build_parser`).
+
+    Returns
+    -------
+    None
+        ``study`` is a subcommand with its options; its parsed ``args.handler`` is
+        :func:`cmd_study`.
+    """
     p = subparsers.add_parser(
         "study", help="studies beyond the paper (model-validity: bar vs plane strain)",
         description="Run a study. model-validity: compare the bar model with full plane "

@@ -30,7 +30,20 @@ from . import EXIT_NO_CONVERGENCE, EXIT_OK, UsageError
 
 
 def register(subparsers) -> None:
-    """Add the ``sweep`` subcommand to the ``barcontact`` parser's ``subparsers``."""
+    """Add the ``sweep`` subcommand to the ``barcontact`` parser's ``subparsers``.
+
+    Parameters
+    ----------
+    subparsers : argparse._SubParsersAction
+        The ``add_subparsers()`` of the ``barcontact`` parser
+        (:func:`barcontact.cli.main.build_parser`).
+
+    Returns
+    -------
+    None
+        ``sweep`` is a subcommand with its options; its parsed ``args.handler`` is
+        :func:`cmd_sweep`.
+    """
     p = subparsers.add_parser(
         "sweep", help="run a parameter study (serially or on a Dask cluster)",
         description=(
@@ -110,13 +123,35 @@ class Progress:
         self.draw()
 
     def advance(self, n: int = 1, failed: int = 0) -> None:
-        """Count ``n`` more runs recorded, ``failed`` of them failed, and redraw."""
+        """Count ``n`` more runs recorded, ``failed`` of them failed, and redraw.
+
+        Parameters
+        ----------
+        n : int
+            Runs just recorded.
+        failed : int
+            How many of them failed.
+
+        Returns
+        -------
+        None
+            ``self.done`` and ``self.failed`` are counted even when disabled; the bar
+            is redrawn (:meth:`draw`).
+        """
         self.done += n
         self.failed += failed
         self.draw()
 
     def draw(self) -> None:
-        """Redraw the bar with the elapsed seconds."""
+        """Redraw the bar with the elapsed seconds.
+
+        Returns
+        -------
+        None
+            When enabled, the line (``\r``, bar, done/total runs, failures if any,
+            elapsed s) is written and flushed, without a line end; the bar is full when
+            ``total`` is 0.
+        """
         if not self.enabled:
             return
         width = 30
@@ -127,7 +162,13 @@ class Progress:
         self.stream.flush()
 
     def close(self) -> None:
-        """End the line the bar is drawn on."""
+        """End the line the bar is drawn on.
+
+        Returns
+        -------
+        None
+            When enabled, a newline is written and flushed.
+        """
         if self.enabled:
             self.stream.write("\n")
             self.stream.flush()
@@ -150,7 +191,27 @@ class _ProgressBar:
 
 
 def cmd_sweep(args) -> int:
-    """Run ``barcontact sweep`` with the parsed ``args``; returns the exit code."""
+    """Run ``barcontact sweep`` with the parsed ``args``; returns the exit code.
+
+    Parameters
+    ----------
+    args : argparse.Namespace
+        The options of :func:`register` (``config``, ``sets``, ``zip``, ``output``,
+        ``workers``, ``scheduler``, ``shared_output``, ``chunk_size``, ``resume``,
+        ``overwrite``, ``quiet``, ``verbose``).
+
+    Returns
+    -------
+    int
+        ``EXIT_OK`` when every run converged; ``EXIT_NO_CONVERGENCE`` (3) when a run
+        failed (they are listed on stderr); 128 + the signal number when the sweep was
+        interrupted (the finished runs are kept in sweep.csv for ``--resume``).
+
+    Raises
+    ------
+    UsageError
+        Bad input: a ``SweepError`` or ``OutdirError``, with its message.
+    """
     t_start = time.perf_counter()
     try:
         outcome = run_sweep(
