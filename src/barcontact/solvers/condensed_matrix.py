@@ -1,0 +1,410 @@
+"""The condensed Newton matrix of the fast path and its linear solver (docs/solver.md).
+
+Moved out of ``condensed.py`` (which re-exports every name here): the per-node Jacobian
+rows (``NodeJacobian``), the linear-solver counters (``LinearStats``) and
+``CondensedNewtonMatrix`` — S plus per-node terms, solved by one dense factorisation of an
+earlier Newton matrix plus a Woodbury correction for the nodes whose branch changed since,
+refactorising when that rank grows too large.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sla
+
+from ..fem.fastdiag import StripOperator
+from .linalg import LinearSolverError
+from .shared import FastShared
+
+_potrf = sla.lapack.dpotrf
+_potrs = sla.lapack.dpotrs
+
+
+@dataclass
+class NodeJacobian:
+    """The contact part of the Newton matrix, per contact node i (condensed layout),
+    each an array over the contact nodes, named ``<row>_<column>``:
+
+    w_w: the (w_i, w_i) entry −c_i dp/dw (the penalty spring, N/m² per unit depth);
+    xi_u, xi_w, xi_xi: the ξ_i row's entries −c_i dP/dΔu, −c_i dP/dw and c_i (1 − dP/dξ)
+    (dP/dξ = 1 on stick makes xi_xi = 0 there).  The equilibrium rows also carry the
+    constant −c_i on (u_i, ξ_i), which is not stored.
+    """
+
+    w_w: np.ndarray
+    xi_u: np.ndarray
+    xi_w: np.ndarray
+    xi_xi: np.ndarray
+
+
+@dataclass
+class LinearStats:
+    """What the condensed linear solver did (for the benchmark and the docs)."""
+
+    factorizations: int = 0
+    woodbury_solves: int = 0
+    direct_solves: int = 0
+    refinements: int = 0
+    max_rank: int = 0
+    factor_time_s: float = 0.0
+    schur_time_s: float = 0.0
+
+
+class CondensedNewtonMatrix:
+    """Solves J(σ) x = b for the condensed Newton matrix of the current branch σ.
+
+    J rows (n = nc contact nodes, nu ≥ n bottom u):  u: S_u· d + ρ_u β − c ξ (− c ξ only on
+    the contact nodes' u rows ``op.cu``);  w: S_w· d + ρ_w β + h w;  β: η' β;
+    ξ: a u + bb w + g ξ.  Unknowns [u (nu), w (n), β, ξ (n)], ``size`` in all.  A base
+    branch σ0 is factorised once (ξ and the stick u eliminated node by node, then a dense
+    LU/Cholesky of the rest); other branches are solved with the Woodbury identity on the
+    rows that differ from σ0.
+    """
+
+    def __init__(self, S: np.ndarray, op: StripOperator, c: np.ndarray,
+                 stats: LinearStats | None = None, max_rank: int | None = None,
+                 shared: FastShared | None = None):
+        self.S = S
+        self.shared = shared
+        self.op = op
+        self.c = c
+        self.n = n = c.size
+        self.nu = op.nx
+        self.cu = op.cu
+        self.nd = self.nu + n           # [u, w]; β at nd, ξ from nd + 1
+        self.size = self.nd + 1 + n
+        self.rho = np.zeros(self.nd)
+        self.eta = 1.0
+        self.stats = stats or LinearStats()
+        # Woodbury columns cost one base solve each, BLAS-3 batched; past ~n_R/8 of
+        # them a fresh factorisation is cheaper.  Small systems are overhead-bound, so
+        # they tolerate a larger rank.
+        self.max_rank = max_rank if max_rank is not None else max(64, self.nd // 4)
+        self.base: NodeJacobian | None = None
+        self._abuf: np.ndarray | None = None
+
+    def set_interior(self, rho: np.ndarray, eta: float):
+        """The interior-residual column ρ = K_ci e and row η of the current step.
+
+        Parameters
+        ----------
+        rho : ndarray, shape (nd,)
+            The β column on the [u, w] rows (N/m per unit depth).
+        eta : float
+            The β row; a non-positive η is taken as 1.
+
+        Returns
+        -------
+        None
+            On return ``rho`` and ``eta`` hold the step's values; the base factorisation is
+            unchanged (ρ and η enter only the β elimination).
+        """
+        self.rho = rho
+        self.eta = eta if eta > 0.0 else 1.0
+
+    # ----------------------------------------------------------- base branch
+    def factor(self, jac: NodeJacobian):
+        """Make σ (given by its node rows ``jac``) the base branch and factorise it.
+
+        Parameters
+        ----------
+        jac : NodeJacobian
+            The node rows of σ: w_w (h), xi_u (a), xi_w (bb), xi_xi (g).
+
+        Returns
+        -------
+        None
+            On return σ is the base branch σ0 (``base``), its reduced matrix is factorised
+            (Cholesky where symmetric and definite, else LU; the shared Cholesky of S when
+            every node is separated), the cached Woodbury columns are dropped and
+            ``stats.factorizations`` is counted.
+
+        Raises
+        ------
+        LinearSolverError
+            When a stick row (dP/dξ = 1) has no Δu term or a Δw term, or when the reduced
+            matrix is singular.
+        """
+        t0 = time.perf_counter()
+        n, S, c = self.n, self.S, self.c
+        xx0, a0, bb0 = jac.xi_xi, jac.xi_u, jac.xi_w
+        stick = xx0 == 0.0
+        if np.any(stick & ((a0 == 0.0) | (bb0 != 0.0))):
+            raise LinearSolverError("fast path: a node row with dP/dξ = 1 and no Δu term")
+        T = np.flatnonzero(stick)
+        N = np.flatnonzero(~stick)
+        # Kept u rows: all but the stick nodes' (in order, so that with none stick the
+        # reduced matrix is S itself); posN: where the non-stick contact u's sit in them.
+        keep = np.ones(self.nu, dtype=bool)
+        keep[self.cu[T]] = False
+        Ru = np.flatnonzero(keep)
+        self.posN, self.nRu, self.cuT = np.searchsorted(Ru, self.cu[N]), Ru.size, self.cu[T]
+        R = np.concatenate([Ru, self.nu + np.arange(n)])
+        # Free the previous base first: at nx = 2048 each of these is ~100 MiB.
+        self._fac = self._zbuf = self.S_RT = self.S_T = None
+        trivial = not T.size and not np.any(jac.w_w) and not np.any(a0) and not np.any(bb0)
+        if trivial and self.shared is not None:
+            # Every node separated: the reduced matrix is S itself, factorised once per
+            # geometry + material + mesh (FastShared).
+            self._fac = ("chol", (self.shared.cholesky(),))
+        else:
+            self._fac = self._factor_reduced(S, R, N, c[N] * a0[N] / xx0[N], c[N] * bb0[N] / xx0[N],
+                                             jac.w_w)
+        self.T, self.N, self.R = T, N, R
+        self.S_RT = S[np.ix_(R, self.cuT)] if T.size else None
+        self.S_T = S[self.cuT, :] if T.size else None
+        self.base = NodeJacobian(jac.w_w.copy(), a0.copy(), bb0.copy(), xx0.copy())
+        self._pre = {"c_g": c[N] / xx0[N], "aN": a0[N], "bbN": bb0[N], "gN": xx0[N],
+                     "aT": a0[T], "cT": c[T]}
+        self._zslot: dict[tuple[int, int], int] = {}
+        # Column-major, so that the first _zcount columns are one contiguous block.
+        self._zbuf = np.empty((self.size, 0), order="F")
+        self._zcount = 0
+        self._cap_key = None
+        self.stats.factorizations += 1
+        self.stats.factor_time_s += time.perf_counter() - t0
+
+    def _factor_reduced(self, S, R, N, diag_u, coup_uw, h):
+        n, q, nRu = self.n, self.posN, self.nRu
+
+        def build():
+            # Into one reused Fortran-ordered buffer, factorised in place: a fresh array
+            # per factorisation plus LAPACK's Fortran copy of it cost page faults worth
+            # ~15 % of the factorisation at 128×24.  The old base's factor lived there.
+            k = R.size
+            if self._abuf is None or self._abuf.size < k * k:
+                self._abuf = np.empty(self.nd * self.nd)  # R is a subset of [u, w]
+            A = self._abuf[: k * k].reshape((k, k), order="F")
+            np.take(np.take(S, R, axis=0), R, axis=1, out=A, mode="clip")
+            A[q, q] += diag_u
+            A[nRu + np.arange(n), nRu + np.arange(n)] += h
+            return A
+
+        if not np.any(coup_uw):
+            # Symmetric (no slip coupling): try Cholesky, which also proves definiteness.
+            ch, info = _potrf(build(), lower=0, overwrite_a=1, clean=0)
+            if info == 0:
+                return ("chol", (ch,))
+        A = build()
+        A[q, nRu + N] += coup_uw
+        lu, piv, info = sla.lapack.dgetrf(A, overwrite_a=True)
+        if info != 0:
+            raise LinearSolverError(f"fast path: singular condensed Newton matrix (info={info})")
+        return ("lu", (lu, piv))
+
+    def _fac_solve(self, r):
+        kind, f = self._fac
+        if kind == "chol":
+            x, info = _potrs(f[0], r)
+        else:
+            x, info = sla.lapack.dgetrs(f[0], f[1], r)
+        if info != 0:
+            raise LinearSolverError(f"fast path: triangular solve failed (info={info})")
+        return x
+
+    def base_solve(self, B):
+        """J(σ0)⁻¹ B for B of shape (size,) or (size, m).
+
+        Parameters
+        ----------
+        B : ndarray, shape (size,) or (size, m)
+            Right-hand side(s), ordered [u (nu), w (n), β, ξ (n)].
+
+        Returns
+        -------
+        ndarray
+            The solution(s), of the shape of ``B``.
+
+        Raises
+        ------
+        LinearSolverError
+            When the triangular solve fails.
+        """
+        if B.ndim == 1:
+            return self._base_solve_vec(B)
+        nu, nd, pre = self.nu, self.nd, self._pre
+        T, N, q, nRu = self.T, self.N, self.posN, self.nRu
+        xb = B[nd] / self.eta
+        r_u = B[:nu] - self.rho[:nu, None] * xb
+        r_w = B[nu:nd] - self.rho[nu:, None] * xb
+        r_x = B[nd + 1:]
+        rhs = np.concatenate([r_u[self.R[:nRu]], r_w])
+        rhs[q] += pre["c_g"][:, None] * r_x[N]
+        if T.size:
+            x_uT = r_x[T] / pre["aT"][:, None]
+            rhs -= self.S_RT @ x_uT
+        xR = self._fac_solve(rhs)
+        X = np.empty_like(B)
+        X[:nu][self.R[:nRu]] = xR[:nRu]
+        X[nu:nd] = xR[nRu:]
+        X[nd] = xb
+        X[nd + 1:][N] = (r_x[N] - pre["aN"][:, None] * xR[q]
+                         - pre["bbN"][:, None] * X[nu:nd][N]) / pre["gN"][:, None]
+        if T.size:
+            X[:nu][self.cuT] = x_uT
+            X[nd + 1:][T] = (self.S_T @ X[:nd] - r_u[self.cuT]) / pre["cT"][:, None]
+        return X
+
+    def _base_solve_vec(self, b):
+        nd, pre = self.nd, self._pre
+        T, N, q, nRu = self.T, self.N, self.posN, self.nRu
+        xb = b[nd] / self.eta
+        r = b[:nd] - self.rho * xb
+        r_x = b[nd + 1:]
+        rhs = r[self.R]
+        rhs[q] += pre["c_g"] * r_x[N]
+        if T.size:
+            x_uT = r_x[T] / pre["aT"]
+            rhs -= self.S_RT @ x_uT
+        xR = self._fac_solve(rhs)
+        x = np.empty_like(b)
+        x[self.R] = xR
+        x[nd] = xb
+        x[nd + 1:][N] = (r_x[N] - pre["aN"] * xR[q] - pre["bbN"] * xR[nRu:][N]) / pre["gN"]
+        if T.size:
+            x[self.cuT] = x_uT
+            x[nd + 1:][T] = (self.S_T @ x[:nd] - r[self.cuT]) / pre["cT"]
+        return x
+
+    # ---------------------------------------------------------------- apply J
+    def apply(self, jac: NodeJacobian, x):
+        """J(σ) x for the branch given by its node rows ``jac``; x of shape (size,).
+
+        Parameters
+        ----------
+        jac : NodeJacobian
+            The node rows of σ.
+        x : ndarray, shape (size,)
+            Ordered [u (nu), w (n), β, ξ (n)].
+
+        Returns
+        -------
+        ndarray, shape (size,)
+            The product J(σ) x.
+        """
+        nu, nd, c, cu = self.nu, self.nd, self.c, self.cu
+        d, xb, xi = x[:nd], x[nd], x[nd + 1:]
+        y = np.empty_like(x)
+        Sd = self.op.S_matvec(d) if nu > 256 else self.S @ d
+        y[:nu] = Sd[:nu] + self.rho[:nu] * xb
+        y[cu] -= c * xi
+        y[nu:nd] = Sd[nu:] + self.rho[nu:] * xb + jac.w_w * d[nu:]
+        y[nd] = self.eta * xb
+        y[nd + 1:] = jac.xi_u * d[cu] + jac.xi_w * d[nu:] + jac.xi_xi * xi
+        return y
+
+    # ---------------------------------------------------------------- solve
+    def __call__(self, _K, jac: NodeJacobian, b):
+        x = self.solve(jac, b)
+        return x, 0
+
+    def _changes(self, jac):
+        b0 = self.base
+        dh = jac.w_w - b0.w_w
+        da, dbb, dg = jac.xi_u - b0.xi_u, jac.xi_w - b0.xi_w, jac.xi_xi - b0.xi_xi
+        qw = np.flatnonzero(dh != 0.0)
+        qx = np.flatnonzero((da != 0.0) | (dbb != 0.0) | (dg != 0.0))
+        return qw, qx, dh, da, dbb, dg
+
+    def _columns(self, qw, qx):
+        """Slots of the cached columns J(σ0)⁻¹ e_r, r = w_i for i in qw and ξ_i for i in
+        qx; the missing ones are computed in one batched base solve."""
+        size, slot = self.size, self._zslot
+        want = [(0, i) for i in qw.tolist()] + [(1, i) for i in qx.tolist()]
+        missing = [k for k in want if k not in slot]
+        if missing:
+            E = np.zeros((size, len(missing)))
+            rows = [i + (self.nu if kind == 0 else self.nd + 1) for kind, i in missing]
+            E[rows, np.arange(len(missing))] = 1.0
+            Z = self.base_solve(E)
+            need = self._zcount + len(missing)
+            if need > self._zbuf.shape[1]:
+                grow = np.empty((size, max(need, 2 * self._zbuf.shape[1], 16)), order="F")
+                grow[:, : self._zcount] = self._zbuf[:, : self._zcount]
+                self._zbuf = grow
+            self._zbuf[:, self._zcount:need] = Z
+            for k, key in enumerate(missing):
+                slot[key] = self._zcount + k
+            self._zcount = need
+        return np.fromiter((slot[k] for k in want), dtype=np.intp, count=len(want))
+
+    def solve(self, jac: NodeJacobian, b):
+        """J(σ) x = b for the branch σ given by its node rows ``jac``.
+
+        The base branch is factorised on first use, and again when σ differs from it in more
+        than ``max_rank`` rows; otherwise the Woodbury identity on the differing rows, with
+        one step of iterative refinement, and a fresh factorisation where the refined residual
+        still exceeds 1e-8 ‖b‖.
+
+        Parameters
+        ----------
+        jac : NodeJacobian
+            The node rows of σ.
+        b : ndarray, shape (size,)
+            The right-hand side.
+
+        Returns
+        -------
+        ndarray, shape (size,)
+            The solution x.
+
+        Raises
+        ------
+        LinearSolverError
+            When a factorisation, a triangular solve or the capacitance matrix is singular.
+        """
+        if self.base is None:
+            self.factor(jac)
+        qw, qx, dh, da, dbb, dg = self._changes(jac)
+        if qw.size + qx.size > self.max_rank:
+            self.factor(jac)
+            qw = qx = np.empty(0, dtype=int)
+        if qw.size + qx.size == 0:
+            self.stats.direct_solves += 1
+            return self.base_solve(b)
+        x = self._woodbury(jac, b, qw, qx, dh, da, dbb, dg)
+        # One step of iterative refinement guards the Woodbury correction's accuracy.
+        res = b - self.apply(jac, x)
+        nb = np.linalg.norm(b)
+        if np.linalg.norm(res) > 1e-10 * nb:
+            x = x + self._woodbury(jac, res, qw, qx, dh, da, dbb, dg)
+            self.stats.refinements += 1
+            res = b - self.apply(jac, x)
+            if np.linalg.norm(res) > 1e-8 * nb:
+                self.factor(jac)
+                self.stats.direct_solves += 1
+                return self.base_solve(b)
+        return x
+
+    def _woodbury(self, jac, b, qw, qx, dh, da, dbb, dg):
+        nu = self.nu
+        self.stats.woodbury_solves += 1
+        self.stats.max_rank = max(self.stats.max_rank, qw.size + qx.size)
+        slots = self._columns(qw, qx)
+        y = self.base_solve(b)
+        u_r, w_r, x_r = self.cu[qx], nu + qx, self.nd + 1 + qx
+        key = (slots.tobytes(), dh[qw].tobytes(), da[qx].tobytes(), dbb[qx].tobytes(),
+               dg[qx].tobytes())
+        if self._cap_key != key:
+            # Vᵀ Z from the rows V touches only: O(rank²), Z itself is never copied.
+            # One gather of the four row blocks (one fancy index instead of four).
+            m, k = qw.size, qx.size
+            Zr = self._zbuf[np.ix_(np.concatenate([nu + qw, u_r, w_r, x_r]), slots)]
+            top = dh[qw][:, None] * Zr[:m]
+            bot = (da[qx][:, None] * Zr[m:m + k] + dbb[qx][:, None] * Zr[m + k:m + 2 * k]
+                   + dg[qx][:, None] * Zr[m + 2 * k:])
+            cap = np.concatenate([top, bot])
+            cap.flat[:: cap.shape[0] + 1] += 1.0
+            lu, piv, info = sla.lapack.dgetrf(cap, overwrite_a=True)
+            if info != 0:
+                raise LinearSolverError(f"fast path: singular capacitance matrix (info={info})")
+            self._cap_key, self._cap = key, (lu, piv)
+        vy = np.concatenate([dh[qw] * y[nu + qw],
+                             da[qx] * y[u_r] + dbb[qx] * y[w_r] + dg[qx] * y[x_r]])
+        z, info = sla.lapack.dgetrs(*self._cap, vy)
+        zfull = np.zeros(self._zcount)
+        zfull[slots] = z
+        return y - self._zbuf[:, : self._zcount] @ zfull
