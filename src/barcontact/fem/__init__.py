@@ -10,7 +10,8 @@ Map of the subpackage:
 * ``assembly``: the vectorised assembly of K and of the load vectors.
 * ``models``: the bar and plane-strain models behind one interface (:func:`model_for`).
 * ``fastdiag``: :class:`StripOperator`, K of the uniform bar grid in fast-diagonalised
-  form, and its Schur complement on the contact line (the fast path's operator).
+  form, and its Schur complement on the contact line (the fast path's operator); its
+  Schur-complement products sit in ``schur``, its matrix-free K and |K| in ``matfree``.
 
 The basic workflow is:
 

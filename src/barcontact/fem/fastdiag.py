@@ -19,8 +19,9 @@ contact line
     S = K_cc − K_ci K_ii⁻¹ K_ic          (2nx × 2nx, order [u_bottom, w])
 
 needs only three corner entries of T_k⁻¹ per mode.  This module gives S (dense), fast
-products with S, interior solves, and matrix-free products with K and |K|.  Nothing in
-it assembles the sparse K; ``tests/verification/test_fastpath.py`` checks every operator against the
+products with S, interior solves, and matrix-free products with K and |K| (the S
+products in ``schur.py``, the K and |K| ones in ``matfree.py``, mixins of
+:class:`StripOperator`).  Nothing in it assembles the sparse K; ``tests/verification/test_fastpath.py`` checks every operator against the
 assembled K of ``assembly.py``.
 
 Free-DOF layout (the one of ``Grid.free_dofs``): u at (i, j), i = 1..nx, j = 0..ny, in
@@ -48,33 +49,16 @@ from __future__ import annotations
 import numpy as np
 import scipy.fft as sfft
 
+from .matfree import MatrixFreeK, _tri_apply  # _tri_apply: also for solvers/absk.py
+from .schur import SchurComplement
+
 #: Below this many x-nodes dense transform matrices beat FFT-based sine transforms.
 DENSE_TRANSFORM_MAX = 384
 #: The ends codes StripOperator serves (fem/supports.py maps the supports to them).
 ENDS = ("DN", "ND", "DD", "DS", "SD")
 
 
-def _tri_apply(x, diag, off, axis):
-    """y = T x for the symmetric tridiagonal T (diagonal ``diag``, constant off-diagonal
-    ``off``) acting along ``axis`` of x (0 or 1 of a 2D array, or a 1D array)."""
-    x = np.asarray(x)
-    if x.ndim == 1:
-        y = diag * x
-        y[1:] += off * x[:-1]
-        y[:-1] += off * x[1:]
-        return y
-    if axis == 0:
-        y = diag[:, None] * x
-        y[1:] += off * x[:-1]
-        y[:-1] += off * x[1:]
-    else:
-        y = x * diag[None, :]
-        y[:, 1:] += off * x[:, :-1]
-        y[:, :-1] += off * x[:, 1:]
-    return y
-
-
-class StripOperator:
+class StripOperator(SchurComplement, MatrixFreeK):
     """The clamped stiffness K of the uniform bar grid, in fast-diagonalised form.
 
     Parameters
@@ -535,221 +519,3 @@ class StripOperator:
         al, be = self.contact_modal(d_c)
         q = self.s**2 * (al * al * self._z11 + 2 * al * be * self._z1n + be * be * self._znn)
         return float(np.sqrt(self.cells * max(q.sum(), 0.0)))
-
-    # ---------------------------------------------------------- Schur complement
-    def S_matvec(self, d_c):
-        """S d_c for d_c = [u_bottom, w] (nx + nw,), in O(nx log nx).
-
-        Parameters
-        ----------
-        d_c : ndarray
-            (nx + nw,) contact displacement [u_bottom (``nodes``), w (``w_nodes``)] (m).
-
-        Returns
-        -------
-        ndarray
-            (nx + nw,) S d_c (N per unit depth), same order.
-        """
-        n, E6 = self.nx, self.E6
-        u, w = d_c[:n], d_c[n:n + self.nw]
-        uh = self.PT(u)
-        bw = self.VT(self.Bx(w))
-        fu = self.P(self.g_uu * uh - self.g_uw * bw) - E6 * self.Bx(w)
-        fw = (-E6 * self.BxT(u) + 2.0 * self.h * E6 * self.Ax(w)
-              - self.BxT(self.V(self.g_uw * uh + self.g_ww * bw)))
-        return np.concatenate([fu, fw])
-
-    def _sig_diag_sigT(self, gamma):
-        """Σ diag(γ) Σᵀ as a dense nx × nx matrix (symmetric), by sine transforms."""
-        if self._dense:
-            return (self._Sig * gamma) @ self._Sig.T
-        if getattr(self, "_SigT_rows", None) is None:
-            # Row i of the result is Σ applied to γ ⊙ Σ[i, :]; transforms along the
-            # contiguous axis are the fast ones.
-            self._SigT_rows = np.sin(np.outer(self._sine_index(), self.theta))
-        if self.pencil == "DD":
-            return 0.5 * sfft.dst(self._SigT_rows * gamma[None, :], type=1, axis=1, workers=-1)
-        out = 0.5 * sfft.dst(self._SigT_rows * gamma[None, :], type=2, axis=1, workers=-1)
-        return out[:, ::-1] if self.pencil == "ND" else out
-
-    def schur_dense(self) -> np.ndarray:
-        """S as a dense (nx + nw)² array, order [u_bottom (``nodes``), w (``w_nodes``)].
-
-        Returns
-        -------
-        ndarray
-            (nx + nw, nx + nw) symmetric S (N/m per unit depth); its two diagonal blocks
-            are symmetrised against rounding.
-        """
-        n, nw, E6 = self.nx, self.nw, self.E6
-        W = self.W
-        s2 = self.s**2
-        m = self.m_k
-        S = np.empty((n + nw, n + nw))
-        # S_uu = W Σ diag(s² m² g_uu) Σᵀ W
-        G = self._sig_diag_sigT(s2 * m * m * self.g_uu)
-        S[:n, :n] = W[:, None] * G * W[None, :]
-        # S_uw = −E6 Bx − W Σ diag(s² m g_uw) Σᵀ Bx
-        G = self._sig_diag_sigT(s2 * m * self.g_uw)
-        Suw = -E6 * self._Bx_dense() - W[:, None] * self._right_Bx(G)
-        S[:n, n:] = Suw
-        S[n:, :n] = Suw.T
-        # S_ww = 2h E6 Ax − Bxᵀ Σ diag(s² g_ww) Σᵀ Bx
-        G = self._sig_diag_sigT(s2 * self.g_ww)
-        BGB = self._right_Bx(self._right_Bx(G).T)   # (G Bx)ᵀ Bx = Bxᵀ G Bx (G symmetric)
-        Axd = np.diag(self.Axw_d) + np.diag(np.full(nw - 1, self.Ax_o), 1) + np.diag(
-            np.full(nw - 1, self.Ax_o), -1)
-        S[n:, n:] = 2.0 * self.h * E6 * Axd - BGB
-        self._SigT_rows = None
-        # Symmetrise the rounding.
-        S[n:, n:] = 0.5 * (S[n:, n:] + S[n:, n:].T)
-        S[:n, :n] = 0.5 * (S[:n, :n] + S[:n, :n].T)
-        return S
-
-    def _Bx_dense(self):
-        n = self.nx
-        if self.ends != "DN":
-            return self._B_general(np.eye(self.nw))
-        B = np.zeros((n, n))
-        idx = np.arange(n - 1)
-        B[idx, idx + 1] = 0.5
-        B[idx + 1, idx] = -0.5
-        B[-1, -1] += 0.5
-        return B
-
-    def _right_Bx(self, G):
-        """G Bx for a dense G (columns combine as Bx's columns)."""
-        if self.ends != "DN":
-            return self._B_general(G.T, transpose=True).T
-        # (G Bx)[:, m] = Σ_i G[:, i] Bx[i, m]: Bx[m−1, m] = 1/2, Bx[m+1, m] = −1/2, Bx[n−1, n−1] += 1/2.
-        out = np.zeros_like(G)
-        out[:, 1:] += 0.5 * G[:, :-1]
-        out[:, :-1] -= 0.5 * G[:, 1:]
-        out[:, -1] += 0.5 * G[:, -1]
-        return out
-
-    # ------------------------------------------------------ matrix-free K and |K|
-    def split_free(self, d):
-        """A free-DOF vector → (U of shape (ny+1, nx), w of shape (nw,)).
-
-        Parameters
-        ----------
-        d : ndarray
-            Free-DOF vector of length nx (ny+1) + nw, layout of the module docstring.
-
-        Returns
-        -------
-        U : ndarray
-            (ny+1, nx) u on rows j = 0..ny and ``nodes`` (a reshape of ``d``, not a copy).
-        w : ndarray
-            (nw,) w on ``w_nodes`` (a slice of ``d``).
-        """
-        n, m = self.nx, self.ny + 1
-        return d[: n * m].reshape(m, n), d[n * m:]
-
-    def K_apply(self, d):
-        """K d for a free-DOF vector d.
-
-        Parameters
-        ----------
-        d : ndarray
-            Free-DOF vector of length nx (ny+1) + nw (m).
-
-        Returns
-        -------
-        ndarray
-            K d (N per unit depth), same length and layout.
-        """
-        U, w = self.split_free(d)
-        E1, E6 = self.E1, self.E6
-        t = _tri_apply(U, self.Ax_d, self.Ax_o, 1)
-        Ku = E1 * _tri_apply(t, self.My_d, self.My_o, 0)
-        t = _tri_apply(U, self.Mx_d, self.Mx_o, 1)
-        Ku += E6 * _tri_apply(t, self.Ay_d, self.Ay_o, 0)
-        bw = E6 * self.Bx(w)
-        Ku[-1] += bw
-        Ku[0] -= bw
-        Kw = E6 * self.BxT(U[-1] - U[0]) + 2.0 * self.h * E6 * self.Ax(w)
-        return np.concatenate([Ku.ravel(), Kw])
-
-    def absK_apply(self, d):
-        """|K| d (entrywise absolute value of K) for a free-DOF vector d.
-
-        Parameters
-        ----------
-        d : ndarray
-            Free-DOF vector of length nx (ny+1) + nw.
-
-        Returns
-        -------
-        ndarray
-            |K| d, same length and layout (N/m per unit depth times the units of ``d``).
-        """
-        U, w = self.split_free(d)
-        E1, E6 = self.E1, self.E6
-        n, m = self.nx, self.ny + 1
-
-        def bands(diag, off, size):
-            return {0: diag, 1: np.full(size, off), -1: np.full(size, off)}
-
-        Axb, Mxb = bands(self.Ax_d, self.Ax_o, n), bands(self.Mx_d, self.Mx_o, n)
-        Myb, Ayb = bands(self.My_d, self.My_o, m), bands(self.Ay_d, self.Ay_o, m)
-        out = np.zeros((m, n))
-        for dj in (-1, 0, 1):
-            for di in (-1, 0, 1):
-                coef = np.abs(E1 * np.outer(Myb[dj], Axb[di]) + E6 * np.outer(Ayb[dj], Mxb[di]))
-                # out[j, i] += coef[j, i] * U[j + dj, i + di]
-                js = slice(max(0, -dj), m - max(0, dj))
-                is_ = slice(max(0, -di), n - max(0, di))
-                js2 = slice(max(0, dj), m - max(0, -dj))
-                is2 = slice(max(0, di), n - max(0, -di))
-                out[js, is_] += coef[js, is_] * U[js2, is2]
-        aw = E6 * self._absBx(w)
-        out[-1] += aw
-        out[0] += aw
-        Kw = E6 * self._absBxT(U[-1] + U[0]) + 2.0 * self.h * E6 * _tri_apply(
-            w, np.abs(self.Axw_d), abs(self.Ax_o), 0)
-        return np.concatenate([out.ravel(), Kw])
-
-    def _absBx(self, w):
-        if self.ends != "DN":
-            return self._B_general(w, absolute=True)
-        y = np.zeros_like(w)
-        y[:-1] += 0.5 * w[1:]
-        y[1:] += 0.5 * w[:-1]
-        y[-1] += 0.5 * w[-1]
-        return y
-
-    def _absBxT(self, v):
-        if self.ends != "DN":
-            return self._B_general(v, absolute=True, to_w=True)
-        y = np.zeros_like(v)
-        y[1:] += 0.5 * v[:-1]
-        y[:-1] += 0.5 * v[1:]
-        y[-1] += 0.5 * v[-1]
-        return y
-
-    def absK_norm(self) -> float:
-        """An upper bound of ‖|K|‖₂: the largest row sum of |K| (|K| is symmetric).
-
-        Computed once, then cached on the operator.
-
-        Returns
-        -------
-        float
-            The bound (N/m per unit depth).
-        """
-        if self._absK_norm is None:
-            n = self.nx * (self.ny + 1) + self.nw
-            self._absK_norm = float(self.absK_apply(np.ones(n)).max())
-        return self._absK_norm
-
-    def diagonal_bottom_u(self) -> np.ndarray:
-        """K's diagonal at the bottom-fibre u DOFs (``nodes``).
-
-        Returns
-        -------
-        ndarray
-            (nx,) K_ii (N/m per unit depth), in the order of ``nodes``.
-        """
-        return self.E1 * self.Ax_d * self.My_d[0] + self.E6 * self.Mx_d * self.Ay_d[0]
