@@ -25,9 +25,8 @@ from .cases import (
     Case,
     signorini_case,
 )
-
-#: Tolerance on the local slope (per decade) that defines the asymptotic range.
-SLOPE_TOLERANCE = 0.1
+from .errata import Errata, element_errata  # noqa: F401
+from .slopes import SLOPE_TOLERANCE, asymptotic_range, fit_slope, local_slopes  # noqa: F401
 
 
 def final(result, name: str) -> np.ndarray:
@@ -280,30 +279,6 @@ def contact_rows(results: dict) -> list[dict]:
 
 
 # ----------------------------------------------------------------------- λ_nc → ∞
-def fit_slope(lam, err, lo, hi) -> float:
-    """Least-squares slope of log₁₀ err against log₁₀ λ over λ ∈ [lo, hi] (NaN if < 2).
-
-    Parameters
-    ----------
-    lam : array_like
-        λ_nc values (N/m² nodal law, N/m³ distributed law).
-    err : array_like
-        The errors at ``lam`` (dimensionless); non-positive ones are left out.
-    lo, hi : float
-        The fit range of λ_nc, inclusive.
-
-    Returns
-    -------
-    float
-        The slope; NaN when fewer than two points qualify.
-    """
-    lam, err = np.asarray(lam), np.asarray(err)
-    sel = (lam >= lo) & (lam <= hi) & (err > 0)
-    if sel.sum() < 2:
-        return math.nan
-    return float(np.polyfit(np.log10(lam[sel]), np.log10(err[sel]), 1)[0])
-
-
 def _state(result) -> np.ndarray:
     return np.concatenate([final(result, "u").ravel(), final(result, "w")])
 
@@ -372,61 +347,6 @@ def limit_study(results: dict, obstacle: str) -> LimitStudy:
         slope_p=fit_slope(lam[:-1], err_p[:-1], *FIT_RANGE),
         cross_u=cross_u, cross_f=cross_f, cases=cases,
         monotone=bool(np.all(np.diff(pen) < 0)), zones_ref=ref.zones())
-
-
-def local_slopes(lam, err) -> np.ndarray:
-    """log₁₀(e_{k+1}/e_k) / log₁₀(λ_{k+1}/λ_k): the slope of each interval (decade).
-
-    Parameters
-    ----------
-    lam : array_like
-        Increasing λ_nc values.
-    err : array_like
-        The errors at ``lam`` (positive; else NaN or inf slopes).
-
-    Returns
-    -------
-    ndarray
-        len(lam) − 1 slopes.
-    """
-    lam, err = np.log10(np.asarray(lam)), np.log10(np.asarray(err))
-    return np.diff(err) / np.diff(lam)
-
-
-def asymptotic_range(lam, same, errs, tol: float = SLOPE_TOLERANCE):
-    """The fit range, from the data: the trailing run of λ values (up to the largest)
-    (a) whose status at t = T (separated / stick / slip, every node) equals the Signorini
-    one and (b) over which the log-log curves of every error in ``errs`` are straight:
-    each interval's slope within ``tol`` of the slope of the last interval.  Nothing is
-    assumed about the value of the slope.  When even the last interval fails (a), the two
-    largest λ are used and flagged.  Returns (lo, hi, fallback).
-
-    Parameters
-    ----------
-    lam : array_like
-        Increasing λ_nc values (at least two).
-    same : array_like of bool
-        Per λ: the status at t = T equals the Signorini one.
-    errs : list of array_like
-        The error series at ``lam``.
-    tol : float
-        Tolerance on the local slope (per decade).
-
-    Returns
-    -------
-    (float, float, bool)
-        lo and hi, the λ_nc range (hi is the largest λ), and fallback: True when the two
-        largest λ are used because their status differs from the Signorini one.
-    """
-    n = len(lam)
-    slopes = [local_slopes(lam, e) for e in errs]
-    fallback = not (same[-1] and same[-2])
-    k = n - 2
-    if not fallback:
-        while (k > 0 and same[k - 1]
-               and all(abs(s[k - 1] - s[-1]) <= tol for s in slopes)):
-            k -= 1
-    return float(lam[k]), float(lam[-1]), fallback
 
 
 #: The norms of the Signorini comparison: d or f, Euclidean (l2) or max-norm (inf).
@@ -598,65 +518,3 @@ def history_study(results: dict, obstacle: str, law: str) -> dict:
     """
     return {h: _history_run(results[Case(obstacle, law, FIG_STIFFNESS, MU, h)])
             for h in ("ramp", "constant")}
-
-
-# ----------------------------------------------------------------------- errata (4.9)
-@dataclass(frozen=True)
-class Errata:
-    """The numbers behind the misprints of (4.9) for the element a × b (m).  K entries
-    in N/m² (stiffness per unit depth)."""
-
-    a: float
-    b: float
-    row5_entries: int
-    printed_K55_first_six: float
-    printed_K55_drop_fifth: float
-    exact_K55: float
-    exact_K11: float
-    printed_K11: float
-    gauss_vs_exact: float
-    printed_formula_ratio: float
-    exact_eigs_min: float
-    exact_zero_modes: int
-
-
-def element_errata(mesh: tuple[int, int]) -> Errata:
-    """Numbers behind the three misprints of (4.9), from the package's exact K^e.
-
-    Parameters
-    ----------
-    mesh : (int, int)
-        (nx, ny): the element is a = 1/nx m by b = 0.1/ny m (the paper's bar).
-
-    Returns
-    -------
-    Errata
-        E = 1000 N/m², ν = 0.3; K entries in N/m² (per unit depth).
-    """
-    from ...fem.element import element_stiffness, strain_matrix
-
-    a, b = 1.0 / mesh[0], 0.1 / mesh[1]
-    E, nu = 1000.0, 0.3
-    lam = E * nu / ((1 + nu) * (1 - 2 * nu))
-    E6 = E / (2 * (1 + nu))
-    E1 = lam + 2 * E6
-    K = element_stiffness(a, b, E1, E6)
-    g = 1.0 / math.sqrt(3.0)
-    D = np.diag([E1, E6])
-    gauss = sum(strain_matrix(s * g, t * g, a, b).T @ D @ strain_matrix(s * g, t * g, a, b)
-                for s in (-1, 1) for t in (-1, 1)) * (a * b / 4.0)
-    printed_formula = gauss / 4.0  # the paper's extra factor 1/4 in front of the sum
-    # Row 5 (w1) of the printed (4.9), transcribed, in units of E6/(ab) and E6/a².
-    row5 = [2 * E6 / (a * b), 2 * E6 / (a * b), -2 * E6 / (a * b), -2 * E6 / (a * b),
-            -2 * E6 / (a * b), -4 * E6 / a**2, 4 * E6 / a**2]
-    pref = a * b / 16.0
-    eigs = np.linalg.eigvalsh(K)
-    return Errata(
-        a=a, b=b, row5_entries=len(row5),
-        printed_K55_first_six=pref * row5[4], printed_K55_drop_fifth=pref * row5[5],
-        exact_K55=float(K[4, 4]), exact_K11=float(K[0, 0]),
-        printed_K11=pref * 2 * (E1 / a**2 + E6 / b**2),
-        gauss_vs_exact=float(np.max(np.abs(gauss - K)) / np.max(np.abs(K))),
-        printed_formula_ratio=float(printed_formula[0, 0] / K[0, 0]),
-        exact_eigs_min=float(eigs.min()),
-        exact_zero_modes=int(np.sum(np.abs(eigs) < 1e-9 * np.abs(K).max())))

@@ -7,7 +7,7 @@ from __future__ import annotations
 import math
 
 from ...results import ContactZones
-from .analysis import Errata, describe_zones
+from .analysis import describe_zones
 from .cases import (
     FIG_STIFFNESS,
     LAWS,
@@ -24,6 +24,8 @@ from .cases import (
 )
 from .figures import fig_name
 from .report_data import PaperReport, RunInfo, Table1Summary
+from .sections_errata import section_errata  # noqa: F401
+from .sections_history import section_history  # noqa: F401
 
 
 # ----------------------------------------------------------------------- text helpers
@@ -99,8 +101,7 @@ def section_verdicts(rep: PaperReport) -> list[str]:
     Returns
     -------
     list of str
-        The section's markdown lines, without newlines (:func:`~.report.write_report`
-        joins them); they only format and compare numbers of ``rep``.
+        The section's markdown lines, without newlines (joined by :func:`~.report.write_report`).
     """
     rows = _verdicts_figures(rep) + _verdicts_limits(rep)
     return (["## Verdict at a glance", "", "| paper's claim | reproduced? | evidence |",
@@ -174,8 +175,7 @@ def section_header(run: RunInfo) -> list[str]:
     Returns
     -------
     list of str
-        The section's markdown lines, without newlines (:func:`~.report.write_report`
-        joins them); they only format and compare numbers of ``run``.
+        The section's markdown lines, without newlines (joined by :func:`~.report.write_report`).
     """
     mesh = run.mesh
     quick = run.quick
@@ -227,8 +227,7 @@ def section_figures_5_8(rep: PaperReport) -> list[str]:
     Returns
     -------
     list of str
-        The section's markdown lines, without newlines (:func:`~.report.write_report`
-        joins them); they only format and compare numbers of ``rep``.
+        The section's markdown lines, without newlines (joined by :func:`~.report.write_report`).
     """
     L: list[str] = []
     add = L.append
@@ -270,8 +269,7 @@ def section_stick_slip(rep: PaperReport) -> list[str]:
     Returns
     -------
     list of str
-        The section's markdown lines, without newlines (:func:`~.report.write_report`
-        joins them); they only format and compare numbers of ``rep``.
+        The section's markdown lines, without newlines (joined by :func:`~.report.write_report`).
     """
     L: list[str] = []
     add = L.append
@@ -340,8 +338,7 @@ def section_frictionless(rep: PaperReport) -> list[str]:
     Returns
     -------
     list of str
-        The section's markdown lines, without newlines (:func:`~.report.write_report`
-        joins them); they only format and compare numbers of ``rep``.
+        The section's markdown lines, without newlines (joined by :func:`~.report.write_report`).
     """
     L: list[str] = []
     add = L.append
@@ -376,8 +373,7 @@ def section_figures_9_10(rep: PaperReport) -> list[str]:
     Returns
     -------
     list of str
-        The section's markdown lines, without newlines (:func:`~.report.write_report`
-        joins them); they only format and compare numbers of ``rep``.
+        The section's markdown lines, without newlines (joined by :func:`~.report.write_report`).
     """
     L: list[str] = []
     add = L.append
@@ -418,8 +414,7 @@ def section_table1(t1: Table1Summary) -> list[str]:
     Returns
     -------
     list of str
-        The section's markdown lines, without newlines (:func:`~.report.write_report`
-        joins them); they only format and compare numbers of ``t1``.
+        The section's markdown lines, without newlines (joined by :func:`~.report.write_report`).
     """
     L: list[str] = []
     add = L.append
@@ -486,8 +481,7 @@ def section_suspicious_entry(rep: PaperReport) -> list[str]:
     Returns
     -------
     list of str
-        The section's markdown lines, without newlines (:func:`~.report.write_report`
-        joins them); they only format and compare numbers of ``rep``.
+        The section's markdown lines, without newlines (joined by :func:`~.report.write_report`).
     """
     L: list[str] = []
     add = L.append
@@ -517,145 +511,6 @@ def section_suspicious_entry(rep: PaperReport) -> list[str]:
     return L
 
 
-def section_history(rep: PaperReport) -> list[str]:
-    """The unstated load history: ramp against constant load.
-
-    Parameters
-    ----------
-    rep : PaperReport
-        Every number of the note (:func:`~.report_data.build_report`).
-
-    Returns
-    -------
-    list of str
-        The section's markdown lines, without newlines (:func:`~.report.write_report`
-        joins them); they only format and compare numbers of ``rep``.
-    """
-    L: list[str] = []
-    add = L.append
-    add("## The unstated load history")
-    add("")
-    add("The paper does not say how f is applied over [0, T]. We run the ramp f·t/T "
-        "(default) and a constant load f from t₁ on, λ_nc = 100, μ = 0.4.")
-    add("")
-    for obs in OBSTACLES:
-        add(f"![status maps ramp vs constant, {obs}](history-{obs}.png)")
-        add("")
-    for obs in OBSTACLES:
-        for law in LAWS:
-            h = rep.history[(obs, law)]
-            cr, cc = h["ramp"], h["constant"]
-            later = ("at every later step" if all(c == cc.counts[1] for c in cc.counts[1:])
-                     else f"at step 2 (later steps: {cc.counts[2:]})")
-            add(f"- {obs}, {law}: constant load: (stick, slip) "
-                f"{cc.counts[0]} at step 1, then {cc.counts[1]} {later}; slip "
-                f"increment max |Δu| = {cc.max_du_first:.3g} m at step 1 and "
-                f"{cc.max_du_after_first:.3g} m at every later step; Newton iterations "
-                f"{cc.newton}. Ramp: (stick, slip) {cr.counts[0]} at t₁ → "
-                f"{cr.counts[-1]} at T, slip nodes at T still move (max |Δu| "
-                f"{cr.max_du_slip_final:.3g} m in the last step).")
-    add("")
-    frozen = rep.constant_load_frozen
-    ob = [(o, law, rep.history[(o, law)]["constant"]) for o in OBSTACLES for law in LAWS]
-    add("Nodes at rest on the Coulomb bound at T under the constant load (|Δu| = 0 in the "
-        "last step and ||ξ| − μp| ≤ 1e-9 max μp), of which labelled slip: "
-        + "; ".join(f"{o}/{law} {c.on_bound_static} ({c.on_bound_static_slip})"
-                    for o, law, c in ob)
-        + ". For those nodes the label stick or slip is decided by rounding, so the "
-          "constant-load counts above can change with the solver's arithmetic.")
-    add("")
-    if frozen:
-        add("Under a constant load the whole history is decided in the first step: nothing "
-            "moves after t₁ (Δu = 0 exactly at every node, no Newton iteration needed). The "
-            "nodes that reached the Coulomb bound in step 1 keep |ξ| = μp (to rounding) with "
-            "zero slip rate, and the strict status rule (stick iff |ξ − rΔu| < μp) labels "
-            "such a node slip or stick as rounding falls; every 'slip' node at T is then at "
-            "rest — a state with u̇ = 0 everywhere, which contradicts the paper's description "
-            "of slip nodes as nodes with u̇ ≠ 0 at the final time. The ramp history gives "
-            "slip nodes that move at t = T, as the paper describes; this is why the ramp is "
-            "the default.")
-    else:
-        add("Under a constant load the bar still moves after the first step in at least one "
-            "case (see the list above), against the expectation of docs/model.md.")
-    add("")
-    L.extend(_history_patterns(rep))
-    return L
-
-
-def _history_patterns(rep: PaperReport) -> list[str]:
-    """Which history's status pattern reads most like the paper's text."""
-    L: list[str] = []
-    add = L.append
-    add("Which history reads most like the paper's text (planar: stick block at the right "
-        "end; circular: most contact nodes slip)? Status patterns, λ_nc = 100, μ = 0.4:")
-    add("")
-    add("| obstacle | law | history, time | stick / contact | stick block at right end | slip share |")
-    add("|---|---|---|---:|---|---:|")
-    for obs in OBSTACLES:
-        for law in LAWS:
-            h = rep.history[(obs, law)]
-            for label, z in (("ramp, t = T", h["ramp"].zones),
-                             ("constant, t = t₁", h["constant"].zones_first),
-                             ("constant, t = T", h["constant"].zones)):
-                add(f"| {obs} | {law} | {label} | {z.n_stick} / {z.n_contact} | "
-                    f"{'yes' if z.stick_at_right else 'no'} | "
-                    f"{100 * (1 - z.stick_fraction):.0f} % |")
-    add("")
-    hc = rep.history[("circular", PRIMARY_LAW)]["constant"].zones_first
-    hp = rep.history[("planar", PRIMARY_LAW)]["constant"].zones_first
-    if hc.stick_fraction < 0.5:
-        add(f"Under the {PRIMARY_LAW} law, the circular description (most nodes slip) is "
-            f"met by the first step of the constant history — one jump to the full load — "
-            f"where {hc.n_slip} of {hc.n_contact} contact nodes slip; the planar "
-            f"first step has its stick block at the right end: "
-            f"{'yes' if hp.stick_at_right else 'no'}. So the paper's figures may show a "
-            f"single load step; the text does not let us decide.")
-    else:
-        add("No history we ran matches the circular description.")
-    add("")
-    return L
-
-
-def section_errata(e: Errata) -> list[str]:
-    """The misprints of the element matrix (4.9), with the numbers that show them.
-
-    Parameters
-    ----------
-    e : Errata
-        The numbers of :func:`~.analysis.element_errata` (a, b in m; K entries in N/m²).
-
-    Returns
-    -------
-    list of str
-        The section's markdown lines, without newlines (:func:`~.report.write_report`
-        joins them); they only format and compare numbers of ``e``.
-    """
-    L: list[str] = []
-    add = L.append
-    add("## Errata in the element matrix (4.9)")
-    add("")
-    add("The package does not use the printed (4.9); docs/element.md derives the exact "
-        "K^e and lists the misprints. Computed here for the paper's element "
-        f"(a = {e.a:.4g} m, b = {e.b:.4g} m):")
-    add("")
-    add(f"- Row 5 of the printed matrix has {e.row5_entries} entries for 6 columns "
-        f"(the converted text shows the same for row 6).")
-    add(f"- The quadrature formula above (4.9) has a factor 1/4 in front of Σ Bᵀ E B |J| ω_i "
-        f"although |J| = ab/4 already carries it: it gives {e.printed_formula_ratio:.3g} × "
-        f"the exact K^e (2×2 Gauss without the extra 1/4 matches the exact integral to "
-        f"{e.gauss_vs_exact:.1e}); this is the ab/16 prefactor of (4.9).")
-    add(f"- Dropping the stray fifth entry of row 5 (as docs/element.md does) leaves the "
-        f"diagonal K₅₅ = (ab/16)(−4E6/a²) = {e.printed_K55_drop_fifth:.4g} < 0, "
-        f"impossible for a stiffness matrix (reading the first six entries instead gives "
-        f"{e.printed_K55_first_six:.4g}, negative too); the exact K₅₅ = E6 b/a = "
-        f"{e.exact_K55:.4g}. Even K₁₁ differs: printed {e.printed_K11:.4g}, exact "
-        f"{e.exact_K11:.4g}.")
-    add(f"- The exact K^e is positive semi-definite (smallest eigenvalue "
-        f"{e.exact_eigs_min:.2g}, {e.exact_zero_modes} zero modes).")
-    add("")
-    return L
-
-
 def section_diagnostics(rep: PaperReport) -> list[str]:
     """The solver diagnostics of every case, and the cases that need care.
 
@@ -667,8 +522,7 @@ def section_diagnostics(rep: PaperReport) -> list[str]:
     Returns
     -------
     list of str
-        The section's markdown lines, without newlines (:func:`~.report.write_report`
-        joins them); they only format and compare numbers of ``rep``.
+        The section's markdown lines, without newlines (joined by :func:`~.report.write_report`).
     """
     diag = list(rep.diagnostics.values())
     L: list[str] = []
