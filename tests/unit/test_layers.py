@@ -21,7 +21,7 @@ SRC = Path(barcontact.__file__).parent
 #: Layer of each top-level part of the package, lowest first. ``barcontact`` (the façade)
 #: and ``__main__`` sit above everything and are never imported from inside.
 LAYERS = [
-    ("_version", "schema"),
+    ("_version", "schema", "schema_fields"),
     ("problem",),
     ("config", "overrides"),
     ("fem",),
