@@ -27,7 +27,7 @@ LAYERS = [
     ("fem",),
     ("contact",),
     ("solvers",),
-    ("history", "results"),
+    ("history", "results", "results_compare"),
     ("stepping", "many"),
     ("io", "plotting", "plotting_history"),
     ("apps",),
