@@ -14,7 +14,8 @@ Every group but ``/environment`` carries a SHA-256 digest of its members
 
 Modules: :mod:`.schema` (names, format version, errors, Problem <-> JSON),
 :mod:`.writer` (:class:`ResultsWriter`, :func:`write_result`, :func:`write_outputs`;
-crash safety), :mod:`.reader` (:func:`read_result`, :func:`read_stored_config`),
+crash safety), :mod:`.replace` (atomic replacement, :func:`remove_stale_temporaries`),
+:mod:`.reader` (:func:`read_result`, :func:`read_stored_config`),
 :mod:`.environment` (``/environment``).  The XDMF companion is
 :mod:`barcontact.io.xdmf`; its names are re-exported here as before.
 """
@@ -29,6 +30,7 @@ from .reader import (
                      read_result,
                      read_stored_config,
 )
+from .replace import remove_stale_temporaries
 from .schema import (
                      CHECKPOINT_NAME,
                      FORMAT,
@@ -41,7 +43,7 @@ from .schema import (
                      problem_to_dict,
                      step_group_name,
 )
-from .writer import ResultsWriter, remove_stale_temporaries, write_outputs, write_result
+from .writer import ResultsWriter, write_outputs, write_result
 
 __all__ = [
     "CHECKPOINT_NAME", "FORMAT", "FORMAT_VERSION", "H5_NAME", "XDMF_NAME",

@@ -22,7 +22,6 @@ Every group but ``/environment`` is sealed with its digest (:mod:`..checksums`).
 
 from __future__ import annotations
 
-import errno
 import json
 import os
 import re
@@ -47,8 +46,9 @@ from ..text import (
     write_history_csv,
     write_summary,
 )
-from ..xdmf import CONTACT_XDMF, write_series, write_xdmf, xdmf_step_grids
+from ..xdmf import write_series, write_xdmf, xdmf_step_grids
 from .environment import write_environment
+from .replace import _fsync, _Replace, _write_error, remove_stale_temporaries  # noqa: F401
 from .schema import (
     CHECKPOINT_NAME,
     FORMAT,
@@ -102,7 +102,6 @@ def _write_header(f, problem: Problem, x, y, gap, config_text: str | None,
         seal(g)
     f.create_group("steps")
     write_environment(f, environment)
-
 
 
 def _write_options(f, options: OutputOptions) -> None:
@@ -213,46 +212,6 @@ def _write_run(f, result: Result) -> None:
     seal(r, root=f, override={"/run_state": "finished"})
     f.flush()
     f.attrs["run_state"] = "finished"
-
-
-def _fsync(path: Path) -> None:
-    fd = os.open(path, os.O_RDONLY)
-    try:
-        os.fsync(fd)
-    finally:
-        os.close(fd)
-
-
-class _Replace:
-    """Context: a temporary copy of ``path`` (or a new file) opened with h5py, renamed
-    over ``path`` on success and removed on failure."""
-
-    def __init__(self, path: Path, copy: bool):
-        self.path, self.copy = Path(path), copy
-
-    def __enter__(self):
-        import h5py
-
-        fd, tmp = temp_file(self.path)
-        os.close(fd)
-        self.tmp = Path(tmp)
-        if self.copy:
-            shutil.copyfile(self.path, self.tmp)
-            self.f = h5py.File(self.tmp, "r+")
-        else:
-            self.f = h5py.File(self.tmp, "w")
-        return self.f
-
-    def __exit__(self, exc_type, exc, tb):
-        try:
-            self.f.close()
-            if exc_type is None:
-                _fsync(self.tmp)
-                os.replace(self.tmp, self.path)
-        finally:
-            if self.tmp.exists():
-                self.tmp.unlink()
-        return False
 
 
 class ResultsWriter:
@@ -479,18 +438,6 @@ class ResultsWriter:
         self.io_time_s += time.perf_counter() - t0
 
 
-def _write_error(exc: OSError, path: Path) -> OSError:
-    """An h5py write error as an OSError naming the file (the CLI prints its strerror);
-    h5py puts the C errno only in its message ("errno = 28")."""
-    if exc.errno is not None and exc.filename:
-        return exc
-    code = exc.errno
-    if code is None:
-        m = re.search(r"errno = (\d+)", str(exc))
-        code = int(m.group(1)) if m else errno.EIO
-    return OSError(code, os.strerror(code), str(path))
-
-
 def _without_fields(grids: tuple[str, str], fields) -> tuple[str, str]:
     """The XDMF step grids without the attributes of per-step datasets left out by
     ``[output] fields`` (a reference to a missing dataset would fail in ParaView)."""
@@ -500,32 +447,6 @@ def _without_fields(grids: tuple[str, str], fields) -> tuple[str, str]:
     pattern = re.compile(r'        <Attribute Name="[^"]*"[^>]*>\n[^\n]*/steps/\d+/(?:%s)'
                          r'</DataItem>\n        </Attribute>\n' % "|".join(gone))
     return tuple(pattern.sub("", g) for g in grids)
-
-
-def remove_stale_temporaries(outdir) -> list[Path]:
-    """Delete the hidden temporary files (``.results.h5.*.tmp`` etc.) that a killed run
-    leaves in OUTDIR; the files they were to replace are intact.  Returns them.  Call it
-    only while holding the OUTDIR lock (:class:`barcontact.io.outdir.Lock`): a live
-    process's temporaries have the same names.  Superseded by
-    :func:`barcontact.io.outdir.remove_temporaries`, which the lock holder calls.
-
-    Parameters
-    ----------
-    outdir : path-like
-        The OUTDIR.
-
-    Returns
-    -------
-    list of Path
-        The temporaries deleted (of results.h5, results.xdmf, contact.xdmf,
-        summary.json and contact.csv).
-    """
-    gone = []
-    for name in (H5_NAME, XDMF_NAME, CONTACT_XDMF, "summary.json", "contact.csv"):
-        for tmp in Path(outdir).glob(f".{name}.*.tmp"):
-            tmp.unlink(missing_ok=True)
-            gone.append(tmp)
-    return gone
 
 
 def _records(result: Result):
