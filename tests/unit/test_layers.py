@@ -21,13 +21,13 @@ SRC = Path(barcontact.__file__).parent
 #: Layer of each top-level part of the package, lowest first. ``barcontact`` (the façade)
 #: and ``__main__`` sit above everything and are never imported from inside.
 LAYERS = [
-    ("_version", "schema"),
+    ("_version", "schema", "schema_fields"),
     ("problem",),
     ("config", "overrides"),
     ("fem",),
     ("contact",),
     ("solvers",),
-    ("history", "results"),
+    ("history", "results", "results_compare"),
     ("stepping", "many"),
     ("io", "plotting", "plotting_history"),
     ("apps",),
