@@ -469,18 +469,13 @@ def check_output_name(path: Path) -> None:
 
 def check_outdir(path: Path, overwrite: bool, resumable: bool = False,
                  config: Path | None = None) -> str:
-    """Decide what a command may do with OUTDIR ``path``, without touching anything.
+    """:func:`check_output_name`, then :func:`check`: what a command may do with OUTDIR
+    ``path``, without touching anything.
 
     Parameters
     ----------
-    path : Path
-        The OUTDIR.
-    overwrite : bool
-        ``--overwrite`` was given: a barcontact output may be replaced.
-    resumable : bool
-        The command has ``--resume``, so the refusal of an existing OUTDIR offers it.
-    config : Path, optional
-        The config file: a directory holding it is never replaced.
+    path, overwrite, resumable, config
+        As for :func:`check`.
 
     Returns
     -------
